@@ -210,6 +210,89 @@ fn big_particle_lattice_shares_exact() {
     cleanup(&case);
 }
 
+/// `divided` and `bigParticle` weights equal the shares of sample points found by brute force
+/// (every cell tested) on a box of hexahedra (convex cells: the plane-set shortcut), a skewed
+/// hex mesh (warped faces: the tet test) and its polyDualMesh (general polyhedra): the
+/// shortcuts change the cost, never the answer.
+#[test]
+fn sample_weights_match_brute_force() {
+    let boxed = block_mesh_case(
+        "void-brute-box",
+        &box_dict([1.0, 0.8, 0.6], [5, 4, 3]),
+        "binary",
+    );
+    let hex = FluidMesh::read(&boxed).expect("box mesh");
+    let hex_loc = Locator::new(hex.clone());
+    assert_eq!(hex_loc.n_simple_cells(), hex.n_cells());
+    let case = block_mesh_case("void-brute", &skewed_block_dict(6, 5, 4), "binary");
+    let skew = FluidMesh::read(&case).expect("skewed mesh");
+    let skew_loc = Locator::new(skew.clone());
+    poly_dual(&case);
+    let dual = FluidMesh::read(&case).expect("dual mesh");
+    let dual_loc = Locator::new(dual.clone());
+    for (mesh, loc) in [(&hex, &hex_loc), (&skew, &skew_loc), (&dual, &dual_loc)] {
+        let h = cell_size(mesh);
+        let (x, r) = particles(mesh, 300, 0.2 * h, 0.6 * h, 21);
+        let mut cells = vec![OUTSIDE; x.len()];
+        loc.locate_all(&x, &mut cells);
+        for model in [
+            VoidageModel::Divided { alpha_min: 0.01 },
+            VoidageModel::BigParticle {
+                alpha_min: 0.01,
+                points_per_diameter: 4,
+            },
+        ] {
+            let mut v = Voidage::new(&model, mesh.n_cells()).expect("model");
+            v.compute(loc, &x, &r, &cells).expect("compute");
+            let samples = v.samples().to_vec();
+            let w = v.weights();
+            let mut n_multi = 0;
+            for i in 0..x.len() {
+                // brute force: every sample point in the lowest-numbered cell containing it
+                let mut want: Vec<(u32, usize)> = Vec::new();
+                for s in &samples {
+                    if let Some(c) = loc.locate_brute_force(&(x[i] + s * r[i])) {
+                        match want.iter_mut().find(|e| e.0 == c) {
+                            Some(e) => e.1 += 1,
+                            None => want.push((c, 1)),
+                        }
+                    }
+                }
+                let n_in: usize = want.iter().map(|e| e.1).sum();
+                let (cs, ws) = w.of(i);
+                assert_eq!(
+                    cs.len(),
+                    want.len(),
+                    "{}: particle {i}: cells {cs:?} vs {want:?}",
+                    model.name()
+                );
+                for (c, n) in &want {
+                    let k = cs.iter().position(|d| d == c).unwrap_or_else(|| {
+                        panic!(
+                            "{}: particle {i}: cell {c} missing from {cs:?}",
+                            model.name()
+                        )
+                    });
+                    assert!(
+                        (ws[k] - *n as f64 / n_in as f64).abs() <= 1e-15,
+                        "{}: particle {i} cell {c}: {} vs {n}/{n_in}",
+                        model.name(),
+                        ws[k]
+                    );
+                }
+                n_multi += (want.len() > 1) as usize;
+            }
+            // the test means something only if many particles straddle faces
+            assert!(
+                n_multi > 100,
+                "{}: only {n_multi} particles span cells",
+                model.name()
+            );
+        }
+    }
+    cleanup(&case);
+}
+
 /// A small sphere well inside a cell: divided puts all its volume in that cell.
 #[test]
 fn divided_small_sphere_in_one_cell() {
@@ -327,12 +410,20 @@ fn voidage_cost_fluidised_bed_size() {
     ] {
         let mut v = Voidage::new(&model, mesh.n_cells()).expect("model");
         v.compute(&loc, &x, &r, &cells).expect("warm-up");
+        // mean over `reps` calls (FOAMDEM_BENCH_REPS, default 20): one call is ~10 ms
+        let reps: usize = std::env::var("FOAMDEM_BENCH_REPS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(20);
         let t0 = std::time::Instant::now();
-        let s = v.compute(&loc, &x, &r, &cells).expect("compute");
+        let mut s = v.compute(&loc, &x, &r, &cells).expect("compute");
+        for _ in 1..reps {
+            s = v.compute(&loc, &x, &r, &cells).expect("compute");
+        }
         eprintln!(
-            "{}: {:.2} ms ({s})",
+            "{}: {:.2} ms per call, mean of {reps} ({s})",
             model.name(),
-            t0.elapsed().as_secs_f64() * 1e3
+            t0.elapsed().as_secs_f64() * 1e3 / reps as f64
         );
         let total = n as f64 * sphere_volume(0.00125);
         assert!((s.mapped_volume - total).abs() <= CONSERVE * total);

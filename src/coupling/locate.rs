@@ -204,9 +204,18 @@ pub struct Locator {
     cell_bounds: Vec<Aabb>,
     /// Per cell, the point-in-cell tolerance as a length (INSIDE_TOL times the cell size).
     tol: Vec<f64>,
-    /// Per face, |A_f|.
-    face_mag: Vec<f64>,
+    /// Per cell face (in the order of `FluidMesh::cell_face_range`), the outward unit normal n
+    /// and n . x_f: the face-plane test of simple cells streams through this table.
+    planes: Vec<CellPlane>,
     grid: BinGrid,
+}
+
+/// A face of a cell as a plane n . x = offset, n the outward unit normal.
+#[derive(Debug, Clone, Copy)]
+struct CellPlane {
+    normal: Vector3<f64>,
+    offset: f64,
+    face: u32,
 }
 
 impl Locator {
@@ -231,14 +240,33 @@ impl Locator {
             .iter()
             .map(|b| INSIDE_TOL * (b.max - b.min).amax())
             .collect();
-        let face_mag = mesh.face_areas().iter().map(|a| a.norm()).collect();
+        let planes = (0..n)
+            .flat_map(|c| {
+                let m = &mesh;
+                m.cell_faces(c).iter().map(move |&f| {
+                    let fi = f as usize;
+                    let a = m.face_areas()[fi];
+                    let sigma = if m.owner()[fi] as usize == c {
+                        1.0
+                    } else {
+                        -1.0
+                    };
+                    let normal = a * (sigma / a.norm());
+                    CellPlane {
+                        normal,
+                        offset: dot(&normal, &m.face_centres()[fi]),
+                        face: f,
+                    }
+                })
+            })
+            .collect();
         let grid = BinGrid::new(&mesh.bounds(), &cell_bounds);
         Locator {
             mesh,
             simple,
             cell_bounds,
             tol,
-            face_mag,
+            planes,
             grid,
         }
     }
@@ -263,7 +291,9 @@ impl Locator {
     pub fn contains(&self, c: u32, x: &Vector3<f64>) -> bool {
         let tol = self.tol[c as usize];
         if self.simple[c as usize] {
-            inside_face_planes(&self.mesh, &self.face_mag, c, x, tol)
+            self.planes[self.mesh.cell_face_range(c as usize)]
+                .iter()
+                .all(|p| dot(&p.normal, x) - p.offset <= tol)
         } else {
             inside_tets(&self.mesh, c, x, tol)
         }
@@ -284,18 +314,14 @@ impl Locator {
         if !self.simple[c as usize] {
             return None;
         }
-        let m = &*self.mesh;
         let tol = self.tol[c as usize];
-        for &f in m.cell_faces(c as usize) {
-            let fi = f as usize;
-            let sigma = if m.owner()[fi] == c { 1.0 } else { -1.0 };
-            let normal = m.face_areas()[fi] * (sigma / self.face_mag[fi]);
-            let dist = dot(&(x - m.face_centres()[fi]), &normal);
+        for p in &self.planes[self.mesh.cell_face_range(c as usize)] {
+            let dist = dot(&p.normal, x) - p.offset;
             if dist + reach > tol {
                 out.push(FacePlane {
-                    normal,
+                    normal: p.normal,
                     dist,
-                    face: f,
+                    face: p.face,
                 });
             }
         }
@@ -478,22 +504,6 @@ fn cell_is_convex(m: &FluidMesh, c: usize, b: &Aabb) -> bool {
                 .iter()
                 .all(|&p| dot(&(m.points()[p as usize] - xf), &n) <= tol)
         })
-    })
-}
-
-/// Face-plane test: x is inside when (x - x_f) . A_f,out <= tol |A_f| for every face of c.
-#[inline]
-fn inside_face_planes(m: &FluidMesh, face_mag: &[f64], c: u32, x: &Vector3<f64>, tol: f64) -> bool {
-    let (own, xf, af) = (m.owner(), m.face_centres(), m.face_areas());
-    m.cell_faces(c as usize).iter().all(|&f| {
-        let f = f as usize;
-        let s = dot(&(x - xf[f]), &af[f]);
-        let t = tol * face_mag[f];
-        if own[f] == c {
-            s <= t
-        } else {
-            s >= -t
-        }
     })
 }
 

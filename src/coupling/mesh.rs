@@ -294,6 +294,11 @@ impl FluidMesh {
     pub fn cell_faces(&self, c: usize) -> &[u32] {
         &self.cell_faces[self.cell_face_offsets[c]..self.cell_face_offsets[c + 1]]
     }
+    /// Where cell `c`'s faces sit in the flat list of all cells' faces (for per-cell-face tables).
+    #[inline]
+    pub fn cell_face_range(&self, c: usize) -> std::ops::Range<usize> {
+        self.cell_face_offsets[c]..self.cell_face_offsets[c + 1]
+    }
     /// The cell across face `f` seen from cell `c` (crossing processor faces), if any.
     #[inline]
     pub fn other_cell(&self, f: usize, c: u32) -> Option<u32> {

@@ -205,6 +205,22 @@ struct ChunkBuf {
     weights: Vec<f64>,
     outside_points: usize,
     planes: Vec<FacePlane>,
+    extra: Vec<FacePlane>,
+    sets: Vec<CrossingSet>,
+    masks: Vec<u64>,
+}
+
+/// The sample points of one particle that cross the same set of its centre cell's near faces:
+/// the cell the first of them was found in, with that cell's tolerance and near planes (a
+/// range of `ChunkBuf::planes`), `u32::MAX` when it was outside the mesh, and how many of the
+/// points were confirmed in that cell.
+#[derive(Debug, Clone)]
+struct CrossingSet {
+    mask: u64,
+    cell: u32,
+    tol: Option<f64>,
+    planes: std::ops::Range<usize>,
+    count: usize,
 }
 
 /// A configured voidage model with its sample points and reusable output arrays.
@@ -213,6 +229,8 @@ pub struct Voidage {
     model: VoidageModel,
     /// Unit-sphere sample points (empty for `centre`).
     samples: Vec<Vector3<f64>>,
+    /// The samples' x, y and z coordinates as three arrays (for the plane tests).
+    soa: [Vec<f64>; 3],
     /// Largest |s_k| of the samples: how far from the centre a sample reaches, per unit radius.
     reach: f64,
     particle_volume: Vec<f64>,
@@ -236,9 +254,11 @@ impl Voidage {
             } => lattice_points(*points_per_diameter),
         };
         let reach = samples.iter().map(|s| s.norm()).fold(0.0, f64::max);
+        let soa = [0, 1, 2].map(|a| samples.iter().map(|s| s[a]).collect());
         Ok(Voidage {
             model: model.clone(),
             samples,
+            soa,
             reach,
             particle_volume: vec![0.0; n_cells],
             alpha: vec![1.0; n_cells],
@@ -326,7 +346,7 @@ impl Voidage {
         if self.chunks.len() < n_chunks {
             self.chunks.resize_with(n_chunks, ChunkBuf::default);
         }
-        let (samples, reach) = (&self.samples, self.reach);
+        let (samples, soa, reach) = (&self.samples, &self.soa, self.reach);
         self.chunks[..n_chunks]
             .par_iter_mut()
             .enumerate()
@@ -346,7 +366,7 @@ impl Voidage {
                         } else {
                             let (x, r) = (&positions[i], radii[i]);
                             buf.outside_points +=
-                                sample_weights(locator, samples, reach * r, x, r, c, buf);
+                                sample_weights(locator, samples, soa, reach * r, x, r, c, buf);
                         }
                     }
                     buf.counts.push((buf.cells.len() - before) as u32);
@@ -422,11 +442,19 @@ pub fn fluid_fraction(vp: f64, v_cell: f64) -> f64 {
 
 /// Locates the particle's sample points x + r s_k, appends one (cell, weight) per distinct cell
 /// with weight = points in the cell / points inside the mesh, and returns the number of points
-/// outside the mesh. In a simple centre cell only the faces within `reach` are tested and only
-/// points beyond one of them are located (walking from the cell across that face).
+/// outside the mesh.
+///
+/// In a simple (convex, planar) centre cell only the faces within `reach` are tested, plane by
+/// plane over all samples at once (a branch-free loop over the samples' coordinates, `soa`),
+/// which tags each point with the set of faces it crosses. The first point of each set is
+/// located by a walk from the cell across one of those faces, and the cell found (when also
+/// simple) gets its own list of near planes, so later points of the same set are checked
+/// against a few planes instead of walked. Every point is still tested exactly: a point that
+/// fails the check of its set's cell falls back to the walk.
 fn sample_weights(
     locator: &Locator,
     samples: &[Vector3<f64>],
+    soa: &[Vec<f64>; 3],
     reach: f64,
     x: &Vector3<f64>,
     r: f64,
@@ -436,7 +464,8 @@ fn sample_weights(
     let start = buf.cells.len();
     let mut planes = std::mem::take(&mut buf.planes);
     let tol = locator.near_face_planes(centre_cell, x, reach, &mut planes);
-    if tol.is_some() && planes.is_empty() {
+    let n0 = planes.len();
+    if tol.is_some() && n0 == 0 {
         // the ball of the samples lies in its (convex) cell: no need to locate them
         buf.cells.push(centre_cell);
         buf.weights.push(1.0);
@@ -444,29 +473,138 @@ fn sample_weights(
         return 0;
     }
     let mesh = locator.mesh();
+    let ns = samples.len();
     let mut inside = 0usize;
-    for s in samples {
-        let o = s * r;
-        let cell = match tol {
-            Some(tol) => match planes.iter().find(|p| p.dist + o.dot(&p.normal) > tol) {
-                None => Some(centre_cell),
-                Some(p) => {
-                    let start = mesh
-                        .other_cell(p.face as usize, centre_cell)
-                        .unwrap_or(centre_cell);
-                    locator.locate(&(x + o), Some(start))
+    match tol {
+        Some(tol) if n0 <= 64 => {
+            // crossing masks: bit k of masks[j] when sample j lies beyond near plane k
+            let masks = &mut buf.masks;
+            masks.clear();
+            masks.resize(ns, 0);
+            let [sx, sy, sz] = soa;
+            for (k, p) in planes.iter().enumerate() {
+                // r s.n > tol - dist  <=>  the point crosses the plane
+                let (nx, ny, nz) = (p.normal.x * r, p.normal.y * r, p.normal.z * r);
+                let t = tol - p.dist;
+                for (m, ((x, y), z)) in masks.iter_mut().zip(sx.iter().zip(sy).zip(sz)) {
+                    let proj = x * nx + y * ny + z * nz;
+                    *m |= ((proj > t) as u64) << k;
                 }
-            },
-            None => locator.locate(&(x + o), Some(centre_cell)),
-        };
-        if let Some(c) = cell {
-            inside += 1;
-            // counts first, turned into weights below; distinct cells are few, a scan is cheapest
-            match buf.cells[start..].iter().position(|&d| d == c) {
-                Some(k) => buf.weights[start + k] += 1.0,
-                None => {
-                    buf.cells.push(c);
-                    buf.weights.push(1.0);
+            }
+            let sets = &mut buf.sets;
+            sets.clear();
+            let mut n_centre = 0usize;
+            for j in 0..ns {
+                let mask = masks[j];
+                if mask == 0 {
+                    n_centre += 1;
+                    continue;
+                }
+                let o = samples[j] * r;
+                let q = match sets.iter().position(|q| q.mask == mask) {
+                    Some(q) => q,
+                    None => {
+                        // the set's first point: walk from across its first crossed face
+                        let first = mask.trailing_zeros() as usize;
+                        let from = mesh
+                            .other_cell(planes[first].face as usize, centre_cell)
+                            .unwrap_or(centre_cell);
+                        // the cell across that face, tested through its own near planes (one
+                        // pass for the test and the planes later points need); else a walk
+                        let lo = planes.len();
+                        let mut extra = std::mem::take(&mut buf.extra);
+                        let mut t = locator.near_face_planes(from, x, reach, &mut extra);
+                        let mut cell = from;
+                        let hit =
+                            t.is_some_and(|t| extra.iter().all(|p| p.dist + o.dot(&p.normal) <= t));
+                        if !hit {
+                            match locator.locate(&(x + o), Some(from)) {
+                                Some(c) => {
+                                    cell = c;
+                                    t = locator.near_face_planes(c, x, reach, &mut extra);
+                                }
+                                None => {
+                                    cell = u32::MAX;
+                                    t = None;
+                                    extra.clear();
+                                }
+                            }
+                        }
+                        planes.extend_from_slice(&extra);
+                        buf.extra = extra;
+                        let range = lo..planes.len();
+                        sets.push(CrossingSet {
+                            mask,
+                            cell,
+                            tol: t,
+                            planes: range,
+                            count: 0,
+                        });
+                        let q = sets.len() - 1;
+                        if cell != u32::MAX {
+                            sets[q].count += 1;
+                            inside += 1;
+                        }
+                        continue;
+                    }
+                };
+                let set = &sets[q];
+                let same = set.cell != u32::MAX
+                    && set.tol.is_some_and(|t| {
+                        planes[set.planes.clone()]
+                            .iter()
+                            .all(|p| p.dist + o.dot(&p.normal) <= t)
+                    });
+                if same {
+                    sets[q].count += 1;
+                    inside += 1;
+                } else {
+                    // not where its set's first point was (a general mesh): walk
+                    let first = mask.trailing_zeros() as usize;
+                    let from = mesh
+                        .other_cell(planes[first].face as usize, centre_cell)
+                        .unwrap_or(centre_cell);
+                    if let Some(c) = locator.locate(&(x + o), Some(from)) {
+                        inside += 1;
+                        add_count(&mut buf.cells, &mut buf.weights, start, c, 1);
+                    }
+                }
+            }
+            inside += n_centre;
+            if n_centre > 0 {
+                add_count(
+                    &mut buf.cells,
+                    &mut buf.weights,
+                    start,
+                    centre_cell,
+                    n_centre,
+                );
+            }
+            for q in 0..buf.sets.len() {
+                let (c, n) = (buf.sets[q].cell, buf.sets[q].count);
+                if n > 0 {
+                    add_count(&mut buf.cells, &mut buf.weights, start, c, n);
+                }
+            }
+        }
+        _ => {
+            for s in samples {
+                let o = s * r;
+                let cell = match tol {
+                    Some(tol) => match planes.iter().find(|p| p.dist + o.dot(&p.normal) > tol) {
+                        None => Some(centre_cell),
+                        Some(p) => {
+                            let from = mesh
+                                .other_cell(p.face as usize, centre_cell)
+                                .unwrap_or(centre_cell);
+                            locator.locate(&(x + o), Some(from))
+                        }
+                    },
+                    None => locator.locate(&(x + o), Some(centre_cell)),
+                };
+                if let Some(c) = cell {
+                    inside += 1;
+                    add_count(&mut buf.cells, &mut buf.weights, start, c, 1);
                 }
             }
         }
@@ -476,13 +614,26 @@ fn sample_weights(
         // no point inside although the centre is (a point on the boundary): all to the centre cell
         buf.cells.push(centre_cell);
         buf.weights.push(1.0);
-        return samples.len();
+        return ns;
     }
     let inv = 1.0 / inside as f64;
     for w in &mut buf.weights[start..] {
         *w *= inv;
     }
-    samples.len() - inside
+    ns - inside
+}
+
+/// Adds `n` points to cell `c` in the particle's list (entries from `start`): counts first,
+/// turned into weights at the end; distinct cells are few, a scan is cheapest.
+#[inline]
+fn add_count(cells: &mut Vec<u32>, weights: &mut Vec<f64>, start: usize, c: u32, n: usize) {
+    match cells[start..].iter().position(|&d| d == c) {
+        Some(k) => weights[start + k] += n as f64,
+        None => {
+            cells.push(c);
+            weights.push(n as f64);
+        }
+    }
 }
 
 /// Radius of the outer sphere of shell k holding the first `n_inner` of `n` equal-volume parts:

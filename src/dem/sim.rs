@@ -10,7 +10,7 @@
 
 use crate::dem::contact::{
     pair_force, rotate_into_plane, Cdt, ContactInput, ContactLaw, Epsd, HertzMindlin, Hooke,
-    NoRolling, PairForce, RollingLaw,
+    NoRolling, RollingLaw,
 };
 use crate::dem::insertion::{Inserter, Template};
 use crate::dem::materials::MaterialTable;
