@@ -364,5 +364,6 @@ fn pair_constants_follow_the_mixing_rules() {
         beta: b,
         mu: 0.0,
         mu_r: 0.0,
+        st_sn_sqrt: 0.0,
     };
 }

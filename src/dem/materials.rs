@@ -22,6 +22,9 @@ pub struct PairMaterial {
     pub mu: f64,
     /// Rolling friction coefficient.
     pub mu_r: f64,
+    /// sqrt(St / Sn) = sqrt(4 G* / Y*): Hertz-Mindlin's tangential damping is the normal one
+    /// times this (both scale with sqrt(R* dn)), which saves a square root per contact.
+    pub st_sn_sqrt: f64,
 }
 
 /// 1/Y* = (1-nu1^2)/E1 + (1-nu2^2)/E2 (VALIDATION.md, contact mechanics).
@@ -58,19 +61,22 @@ impl MaterialTable {
         for a in &mats {
             for b in &mats {
                 let e = 0.5 * (a.restitution + b.restitution);
+                let y_eff = effective_youngs(
+                    a.youngs_modulus,
+                    a.poisson_ratio,
+                    b.youngs_modulus,
+                    b.poisson_ratio,
+                );
+                let g_eff = effective_shear(
+                    a.youngs_modulus,
+                    a.poisson_ratio,
+                    b.youngs_modulus,
+                    b.poisson_ratio,
+                );
                 pairs.push(PairMaterial {
-                    y_eff: effective_youngs(
-                        a.youngs_modulus,
-                        a.poisson_ratio,
-                        b.youngs_modulus,
-                        b.poisson_ratio,
-                    ),
-                    g_eff: effective_shear(
-                        a.youngs_modulus,
-                        a.poisson_ratio,
-                        b.youngs_modulus,
-                        b.poisson_ratio,
-                    ),
+                    y_eff,
+                    g_eff,
+                    st_sn_sqrt: (4.0 * g_eff / y_eff).sqrt(),
                     restitution: e,
                     beta: restitution_beta(e),
                     mu: 0.5 * (a.friction + b.friction),

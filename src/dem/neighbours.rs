@@ -7,7 +7,6 @@
 //! particles that left a non-periodic domain are removed, periodic coordinates are wrapped, and
 //! contact histories move with their pairs.
 
-use crate::dem::contact::PairForce;
 use crate::dem::particles::{Particles, V3};
 use anyhow::{bail, Result};
 use rayon::prelude::*;
@@ -90,11 +89,11 @@ pub struct NeighbourList {
     /// Rolling springs, one per pair (empty unless the rolling law keeps history).
     pub roll: Vec<V3>,
     pub roll_on: bool,
-    /// Force buffer, one per pair: written by the contact loop for touching pairs only,
-    /// gathered per particle.
-    pub out: Vec<PairForce>,
-    /// 1 where the pair touched at the last force evaluation (only then is `out` valid).
-    pub touch: Vec<u8>,
+    /// What each pair gives its second member (zero when apart), stored in the order of `rev`
+    /// so that the gather reads it as one stream: `second[slot[k]]` belongs to pair k.
+    pub second: Vec<SecondSide>,
+    /// Per pair, its position in `rev` (and `second`).
+    pub slot: Vec<u32>,
     /// Pairs where a particle comes first: `first[i]..first[i+1]`.
     pub first: Vec<u32>,
     /// Pairs where a particle comes second: `rev[rev_first[i]..rev_first[i+1]]`.
@@ -104,6 +103,27 @@ pub struct NeighbourList {
     pub x0: Vec<V3>,
     /// Number of builds so far.
     pub builds: u64,
+}
+
+/// A pair's force on its second member, and torque on it (the first member's share is summed
+/// in the contact loop itself).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SecondSide {
+    /// Force on the first member (the second one receives minus this).
+    pub f: V3,
+    /// Torque on the second member.
+    pub t: V3,
+}
+
+impl NeighbourList {
+    /// `slot` from `rev`, and a zeroed `second` buffer (after a build or a restart).
+    pub fn index_second_sides(&mut self) {
+        self.slot = vec![0u32; self.pairs.len()];
+        for (q, &k) in self.rev.iter().enumerate() {
+            self.slot[k as usize] = q as u32;
+        }
+        self.second = vec![SecondSide::default(); self.pairs.len()];
+    }
 }
 
 /// Cell grid of a build.
@@ -375,8 +395,6 @@ impl NeighbourList {
                 }
             }
         }
-        self.out = vec![PairForce::default(); total];
-        self.touch = vec![0; total];
 
         // reverse index: pairs where each particle is second
         self.rev_first = vec![0u32; n_new + 1];
@@ -393,6 +411,7 @@ impl NeighbourList {
             self.rev[rf[j] as usize] = k as u32;
             rf[j] += 1;
         }
+        self.index_second_sides();
         self.x0 = p.x.clone();
         self.builds += 1;
         Ok(removed)

@@ -14,7 +14,7 @@ use crate::dem::contact::{
 };
 use crate::dem::insertion::{Inserter, Template};
 use crate::dem::materials::MaterialTable;
-use crate::dem::neighbours::{Domain, NeighbourList};
+use crate::dem::neighbours::{Domain, NeighbourList, SecondSide};
 use crate::dem::particles::{Particles, PropertyId, V3};
 use crate::dem::timestep::StepLimits;
 use crate::dem::walls::{self, Wall};
@@ -448,21 +448,24 @@ pub fn pair_geometry(
         return None;
     }
     let dist = dist2.sqrt();
-    let n = d * (1.0 / dist);
+    let (mi, mj) = (p.mass[i], p.mass[j]);
+    let ms = mi + mj;
+    // one division for 1/dist, 1/rs and 1/(mi + mj)
+    let q = 1.0 / (dist * rs * ms);
+    let n = d * (rs * ms * q);
     let overlap = rs - dist;
     // contact point splits the overlap in proportion to the radii: arm = r (1 - overlap/rs)
-    let inv_rs = 1.0 / rs;
+    let inv_rs = dist * ms * q;
     let arm_i = ri * dist * inv_rs;
     let arm_j = rj * dist * inv_rs;
     // relative translational velocity at the contact point
     let v_rel = p.v[i] - p.v[j] - (p.w[i] * arm_i + p.w[j] * arm_j).cross(&n);
-    let (mi, mj) = (p.mass[i], p.mass[j]);
     Some((
         ContactInput {
             n,
             overlap,
             r_eff: ri * rj * inv_rs,
-            m_eff: mi * mj / (mi + mj),
+            m_eff: mi * mj * (dist * rs * q),
             v_rel,
             w_rel: p.w[i] - p.w[j],
         },
@@ -472,8 +475,9 @@ pub fn pair_geometry(
 }
 
 /// Every listed pair, by chunks of first members: its springs updated, its force summed into
-/// the first member at once (pairs are grouped by first member) and kept in the pair buffer
-/// for the second member's gather.
+/// the first member at once (pairs are grouped by first member), and its share for the second
+/// member written to that member's slot of the second-side buffer (zero when apart), which the
+/// gather then reads in one stream.
 fn pair_contacts<C: ContactLaw, R: RollingLaw>(
     nbr: &mut NeighbourList,
     p: &mut Particles,
@@ -494,11 +498,12 @@ fn pair_contacts<C: ContactLaw, R: RollingLaw>(
     };
     let first = &nbr.first;
     let pairs = &nbr.pairs;
+    let slot = &nbr.slot;
+    let second = SecondSides(nbr.second.as_mut_ptr(), nbr.second.len());
     // split the per-pair and per-particle arrays into matching chunks
     let n_chunks = n.div_ceil(CHUNK);
     let mut jobs = Vec::with_capacity(n_chunks);
-    let (mut sh_rest, mut out_rest, mut touch_rest) =
-        (&mut nbr.shear[..], &mut nbr.out[..], &mut nbr.touch[..]);
+    let mut sh_rest = &mut nbr.shear[..];
     let mut roll_rest = &mut nbr.roll[..];
     let (mut f_rest, mut t_rest) = (&mut p.f[..], &mut p.t[..]);
     for c in 0..n_chunks {
@@ -506,10 +511,6 @@ fn pair_contacts<C: ContactLaw, R: RollingLaw>(
         let np = (first[b] - first[a]) as usize;
         let (sh, r1) = std::mem::take(&mut sh_rest).split_at_mut(np);
         sh_rest = r1;
-        let (out, r2) = std::mem::take(&mut out_rest).split_at_mut(np);
-        out_rest = r2;
-        let (touch, r3) = std::mem::take(&mut touch_rest).split_at_mut(np);
-        touch_rest = r3;
         let rl: &mut [V3] = if R::HISTORY {
             let (rl, r4) = std::mem::take(&mut roll_rest).split_at_mut(np);
             roll_rest = r4;
@@ -521,61 +522,76 @@ fn pair_contacts<C: ContactLaw, R: RollingLaw>(
         f_rest = r5;
         let (t, r6) = std::mem::take(&mut t_rest).split_at_mut(b - a);
         t_rest = r6;
-        jobs.push((a, b, sh, out, touch, rl, f, t));
+        jobs.push((a, b, sh, rl, f, t));
     }
-    jobs.into_par_iter()
-        .for_each(|(a, b, sh, out, touch, rl, f, t)| {
-            let base = first[a] as usize;
-            let mut scratch = V3::zeros();
-            for i in a..b {
-                let mut fi = V3::zeros();
-                let mut ti = V3::zeros();
-                for k in first[i] as usize..first[i + 1] as usize {
-                    let kk = k - base;
-                    let j = pairs[k][1] as usize;
-                    match pair_geometry(&kin, dom, i, j) {
-                        None => {
-                            // apart: the contact and its history end (written only if there was one)
-                            touch[kk] = 0;
-                            if sh[kk] != V3::zeros() {
-                                sh[kk] = V3::zeros();
-                            }
-                            if R::HISTORY && rl[kk] != V3::zeros() {
-                                rl[kk] = V3::zeros();
-                            }
+    jobs.into_par_iter().for_each(|(a, b, sh, rl, f, t)| {
+        let base = first[a] as usize;
+        let mut scratch = V3::zeros();
+        for i in a..b {
+            let mut fi = V3::zeros();
+            let mut ti = V3::zeros();
+            for k in first[i] as usize..first[i + 1] as usize {
+                let kk = k - base;
+                let j = pairs[k][1] as usize;
+                let out = match pair_geometry(&kin, dom, i, j) {
+                    None => {
+                        // apart: the contact and its history end (written only if there was one)
+                        if sh[kk] != V3::zeros() {
+                            sh[kk] = V3::zeros();
                         }
-                        Some((c, arm_i, arm_j)) => {
-                            let pm = mats.pair(kin.material[i] as usize, kin.material[j] as usize);
-                            // rotate the shear spring into the current tangent plane
-                            rotate_into_plane(&mut sh[kk], &c.n);
-                            let r = if R::HISTORY {
-                                &mut rl[kk]
-                            } else {
-                                &mut scratch
-                            };
-                            let pf =
-                                pair_force(law, roll, pm, &c, arm_i, arm_j, &mut sh[kk], r, dt);
-                            fi += pf.f;
-                            ti += pf.t_i;
-                            out[kk] = pf;
-                            touch[kk] = 1;
+                        if R::HISTORY && rl[kk] != V3::zeros() {
+                            rl[kk] = V3::zeros();
                         }
+                        SecondSide::default()
                     }
-                }
-                f[i - a] = fi;
-                t[i - a] = ti;
+                    Some((c, arm_i, arm_j)) => {
+                        let pm = mats.pair(kin.material[i] as usize, kin.material[j] as usize);
+                        // rotate the shear spring into the current tangent plane
+                        rotate_into_plane(&mut sh[kk], &c.n);
+                        let r = if R::HISTORY {
+                            &mut rl[kk]
+                        } else {
+                            &mut scratch
+                        };
+                        let pf = pair_force(law, roll, pm, &c, arm_i, arm_j, &mut sh[kk], r, dt);
+                        fi += pf.f;
+                        ti += pf.t_i;
+                        SecondSide { f: pf.f, t: pf.t_j }
+                    }
+                };
+                second.write(slot[k] as usize, out);
             }
-        });
+            f[i - a] = fi;
+            t[i - a] = ti;
+        }
+    });
+}
+
+/// The second-side buffer shared by the chunks of the contact loop. Every pair has its own
+/// slot (`NeighbourList::slot` is a permutation), so the chunks write disjoint elements.
+#[derive(Clone, Copy)]
+struct SecondSides(*mut SecondSide, usize);
+// Safety: see `write`: each element is written by exactly one pair, so by one thread.
+unsafe impl Send for SecondSides {}
+unsafe impl Sync for SecondSides {}
+
+impl SecondSides {
+    #[inline(always)]
+    fn write(&self, q: usize, v: SecondSide) {
+        assert!(q < self.1);
+        // Safety: q is in bounds (checked), and `slot` maps pairs one to one onto slots, each
+        // pair being visited by one chunk only: no two threads write the same element, and
+        // nothing reads the buffer during the loop.
+        unsafe { self.0.add(q).write(v) }
+    }
 }
 
 /// Per particle, in a fixed order after its own pairs: gravity, external force, then its
-/// pairs as second member (Newton's third law).
+/// pairs as second member (Newton's third law), read in slot order.
 fn gather(p: &mut Particles, nbr: &NeighbourList, g: &V3, ext: Option<PropertyId>) {
     let ext: Option<&[V3]> = ext.map(|id| p.props.vector(id));
-    let out = &nbr.out;
-    let touch = &nbr.touch;
+    let second = &nbr.second;
     let rev_first = &nbr.rev_first;
-    let rev = &nbr.rev;
     let mass = &p.mass;
     p.f.par_chunks_mut(CHUNK)
         .zip(p.t.par_chunks_mut(CHUNK))
@@ -589,12 +605,9 @@ fn gather(p: &mut Particles, nbr: &NeighbourList, g: &V3, ext: Option<PropertyId
                     fi += e[i];
                 }
                 let mut ti = ts[k];
-                for &q in &rev[rev_first[i] as usize..rev_first[i + 1] as usize] {
-                    if touch[q as usize] != 0 {
-                        let pf = &out[q as usize];
-                        fi -= pf.f;
-                        ti += pf.t_j;
-                    }
+                for s in &second[rev_first[i] as usize..rev_first[i + 1] as usize] {
+                    fi -= s.f;
+                    ti += s.t;
                 }
                 fs[k] = fi;
                 ts[k] = ti;

@@ -3,7 +3,6 @@
 //! insertion generators, step and time), so a resumed run is bit-identical to one that never
 //! stopped. Little-endian binary, a magic word and a version first.
 
-use crate::dem::contact::PairForce;
 use crate::dem::particles::V3;
 use crate::dem::sim::Simulation;
 use crate::dem::walls::Shape;
@@ -258,16 +257,17 @@ pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
     nb.rev_first = r.u32s()?;
     nb.rev = r.u32s()?;
     nb.x0 = r.v3s()?;
-    nb.out = vec![PairForce::default(); nb.pairs.len()];
-    nb.touch = vec![0; nb.pairs.len()];
     if nb
         .pairs
         .iter()
         .any(|p| p[0] as usize >= n || p[1] as usize >= n)
         || nb.first.len() != n + 1
+        || nb.rev.len() != nb.pairs.len()
+        || nb.rev.iter().any(|&k| k as usize >= nb.pairs.len())
     {
         bail!("{file}: corrupt restart file: neighbour list does not match {n} particles");
     }
+    nb.index_second_sides();
     let nwall = r.u64()? as usize;
     if nwall != sim.walls.len() {
         bail!("{file}: {nwall} walls: expected {}", sim.walls.len());

@@ -51,7 +51,8 @@ impl ContactLaw for HertzMindlin {
         let fn_total = kn * c.overlap - gamma_n * vn;
         // tangential component: Mindlin spring with history, dashpot, Coulomb limit
         let vt = c.v_rel - c.n * vn;
-        let gamma_t = hertz_damping(pm.beta, st, c.m_eff);
+        // gamma_t = -2 sqrt(5/6) beta sqrt(St m*) = gamma_n sqrt(St / Sn)
+        let gamma_t = gamma_n * pm.st_sn_sqrt;
         let ft = tangential_force(st, gamma_t, pm.mu, fn_total, &vt, shear, dt);
         NormalTangential {
             force: c.n * fn_total + ft,
