@@ -225,3 +225,130 @@ fn particles_leaving_the_domain_are_removed_and_counted() {
     assert_eq!(sim.particles.len(), 0);
     assert_eq!(sim.removed, 200);
 }
+
+/// A fully periodic box of overlapping spheres with random velocities and spins, cut into an
+/// odd number of slabs that wrap (the case where the last slab gets a colour of its own):
+/// each particle's force and torque equal the sum over all pairs found by brute force
+/// (minimum image, no neighbour list) to 1e-12 of the largest force; the total force is zero
+/// (Newton's third law); and 1 and 2 threads keep identical states over 2000 steps.
+#[test]
+fn periodic_slabs_give_all_pair_forces_and_identical_threads() {
+    use foamdem::dem::contact::{pair_force, HertzMindlin, NoRolling};
+    use foamdem::dem::sim::{pair_geometry, Kinematics};
+    let case = |lx: f64, threads: usize| {
+        let json = two_material_case(
+            (1e7, 0.3, 0.5, 0.4, 2500.0),
+            (1e7, 0.3, 0.5, 0.4),
+            &format!(
+                r#""contact": {{ "model": "hertzMindlin" }}, "dt": 2e-6, "end_time": 1.0, "gravity": [0, 0, 0], "threads": {threads},
+                   "insertion": [{{ "type": "pack", "template": "t", "count": 900, "seed": 7, "region": {{ "type": "box", "min": [0, 0, 0], "max": [{lx}, 0.008, 0.008] }} }}]"#
+            ),
+        )
+        .replace(
+            r#""domain": { "min": [-1, -1, -1], "max": [1, 1, 1] }"#,
+            &format!(r#""domain": {{ "min": [0, 0, 0], "max": [{lx}, 0.008, 0.008], "periodic": [true, true, true] }}"#),
+        )
+        .replace("\"radius\": 0.001", "\"radius\": 0.0004");
+        let mut sim = sim_from(&json);
+        // overlaps: radii grown by 25 %; random velocities and spins
+        let mut rng = Rng::new(11);
+        let p = &mut sim.particles;
+        for i in 0..p.len() {
+            p.radius[i] *= 1.25;
+            p.v[i] = V3::new(
+                rng.uniform() - 0.5,
+                rng.uniform() - 0.5,
+                rng.uniform() - 0.5,
+            ) * 0.2;
+            p.w[i] = V3::new(
+                rng.uniform() - 0.5,
+                rng.uniform() - 0.5,
+                rng.uniform() - 0.5,
+            ) * 200.0;
+        }
+        sim.refresh_forces().unwrap();
+        sim
+    };
+    // a box length along x whose slab count is odd (the slab axis is x, the longest)
+    let lx = (0..40)
+        .map(|k| 0.0124 + 0.0003 * k as f64)
+        .find(|&lx| {
+            let s = case(lx, 1);
+            let n = s.nbr.slab_start.len() - 1;
+            s.nbr.slab_wrap && n % 2 == 1 && n >= 5
+        })
+        .expect("some length gives an odd number of wrapping slabs");
+    let mut a = case(lx, 1);
+    let n = a.particles.len();
+    // brute force over all pairs
+    let p = &a.particles;
+    let kin = Kinematics {
+        x: &p.x,
+        v: &p.v,
+        w: &p.w,
+        radius: &p.radius,
+        mass: &p.mass,
+        material: &p.material,
+    };
+    let (mut f, mut t) = (vec![V3::zeros(); n], vec![V3::zeros(); n]);
+    let mut contacts = 0;
+    for i in 0..n {
+        for j in i + 1..n {
+            if let Some((c, ai, aj)) = pair_geometry(&kin, &a.domain, i, j) {
+                let pm = a
+                    .materials
+                    .pair(p.material[i] as usize, p.material[j] as usize);
+                let (mut sh, mut rl) = (V3::zeros(), V3::zeros());
+                let pf = pair_force(
+                    &HertzMindlin,
+                    &NoRolling,
+                    pm,
+                    &c,
+                    ai,
+                    aj,
+                    &mut sh,
+                    &mut rl,
+                    a.dt,
+                );
+                f[i] += pf.f;
+                f[j] -= pf.f;
+                t[i] += pf.t_i;
+                t[j] += pf.t_j;
+                contacts += 1;
+            }
+        }
+    }
+    let fmax = f.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    let tmax = t.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    let df = (0..n).map(|i| (p.f[i] - f[i]).norm()).fold(0.0, f64::max);
+    let dt = (0..n).map(|i| (p.t[i] - t[i]).norm()).fold(0.0, f64::max);
+    let total: V3 = p.f.iter().sum();
+    eprintln!(
+        "periodic slabs: {} slabs, {n} particles, {contacts} contacts; max |F - F_brute| / max|F| = {:.2e}, torque {:.2e}, |sum F| / max|F| = {:.2e}",
+        a.nbr.slab_start.len() - 1,
+        df / fmax,
+        dt / tmax,
+        total.norm() / fmax
+    );
+    assert!(
+        contacts > n,
+        "too few contacts ({contacts}) for a meaningful test"
+    );
+    assert!(
+        df <= 1e-12 * fmax,
+        "force differs from brute force by {df} (max {fmax})"
+    );
+    assert!(
+        dt <= 1e-12 * tmax,
+        "torque differs from brute force by {dt} (max {tmax})"
+    );
+    assert!(
+        total.norm() <= 1e-12 * fmax * n as f64,
+        "sum of forces {total:?}"
+    );
+    // threads
+    let mut b = case(lx, 2);
+    a.advance(2000).unwrap();
+    b.advance(2000).unwrap();
+    assert!(state(&a) == state(&b), "1 and 2 threads differ");
+}

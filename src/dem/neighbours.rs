@@ -89,40 +89,70 @@ pub struct NeighbourList {
     /// Rolling springs, one per pair (empty unless the rolling law keeps history).
     pub roll: Vec<V3>,
     pub roll_on: bool,
-    /// What each pair gives its second member (zero when apart), stored in the order of `rev`
-    /// so that the gather reads it as one stream: `second[slot[k]]` belongs to pair k.
-    pub second: Vec<SecondSide>,
-    /// Per pair, its position in `rev` (and `second`).
-    pub slot: Vec<u32>,
     /// Pairs where a particle comes first: `first[i]..first[i+1]`.
     pub first: Vec<u32>,
-    /// Pairs where a particle comes second: `rev[rev_first[i]..rev_first[i+1]]`.
-    pub rev_first: Vec<u32>,
-    pub rev: Vec<u32>,
+    /// Particles of slab s: `slab_start[s]..slab_start[s+1]`. A slab is one layer of cells
+    /// across the slowest axis of the cell order; every pair's second member lies in the first
+    /// member's slab or the next (the last slab's next is slab 0 when that axis is periodic:
+    /// `slab_wrap`), which lets slabs of one colour write both members' forces in parallel.
+    pub slab_start: Vec<u32>,
+    pub slab_wrap: bool,
     /// Positions at the last build (for the skin criterion).
     pub x0: Vec<V3>,
     /// Number of builds so far.
     pub builds: u64,
 }
 
-/// A pair's force on its second member, and torque on it (the first member's share is summed
-/// in the contact loop itself).
-#[derive(Debug, Clone, Copy, Default)]
-pub struct SecondSide {
-    /// Force on the first member (the second one receives minus this).
-    pub f: V3,
-    /// Torque on the second member.
-    pub t: V3,
-}
-
 impl NeighbourList {
-    /// `slot` from `rev`, and a zeroed `second` buffer (after a build or a restart).
-    pub fn index_second_sides(&mut self) {
-        self.slot = vec![0u32; self.pairs.len()];
-        for (q, &k) in self.rev.iter().enumerate() {
-            self.slot[k as usize] = q as u32;
+    /// The colour of slab `s` (0, 1, or 2 for the last of an odd number of slabs that wrap):
+    /// slabs of one colour write disjoint particles (their own and the next slab's).
+    #[inline]
+    pub fn slab_colour(&self, s: usize) -> usize {
+        let n = self.slab_start.len() - 1;
+        if self.slab_wrap && n % 2 == 1 && s == n - 1 {
+            2
+        } else {
+            s % 2
         }
-        self.second = vec![SecondSide::default(); self.pairs.len()];
+    }
+
+    /// Checks that every pair's second member lies in its first member's slab or the next:
+    /// what the parallel contact loop relies on for disjoint writes.
+    pub fn check_slabs(&self) -> Result<()> {
+        let ns = self.slab_start.len().saturating_sub(1);
+        let n = *self.slab_start.last().unwrap_or(&0) as usize;
+        if self.first.len() != n + 1 || self.slab_start.first().copied().unwrap_or(0) != 0 {
+            bail!(
+                "neighbour list: {} pair offsets and slabs ending at {n}: inconsistent",
+                self.first.len()
+            );
+        }
+        let mut slab_of = vec![0u32; n];
+        for s in 0..ns {
+            let (a, b) = (self.slab_start[s] as usize, self.slab_start[s + 1] as usize);
+            if a > b || b > n {
+                bail!("neighbour list: slab {s} spans {a}..{b} of {n} particles");
+            }
+            slab_of[a..b].fill(s as u32);
+        }
+        for s in 0..ns {
+            let (a, b) = (self.slab_start[s] as usize, self.slab_start[s + 1] as usize);
+            for k in self.first[a] as usize..self.first[b] as usize {
+                let j = self.pairs[k][1] as usize;
+                let sj = *slab_of.get(j).unwrap_or(&u32::MAX) as usize;
+                let next = if s + 1 < ns {
+                    s + 1
+                } else if self.slab_wrap {
+                    0
+                } else {
+                    s
+                };
+                if sj != s && sj != next {
+                    bail!("neighbour list: pair {k} joins slab {s} to slab {sj}: expected {s} or {next}");
+                }
+            }
+        }
+        Ok(())
     }
 }
 
@@ -132,6 +162,8 @@ struct Grid {
     origin: V3,
     inv_size: V3,
     dims: [usize; 3],
+    /// Axes from fastest to slowest in the cell order (the slowest cuts the slabs).
+    ax: [usize; 3],
 }
 
 impl Grid {
@@ -151,11 +183,13 @@ impl Grid {
 
     #[inline(always)]
     fn linear(&self, c: [usize; 3]) -> usize {
-        c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])
+        let [a, b, z] = self.ax;
+        c[a] + self.dims[a] * (c[b] + self.dims[b] * c[z])
     }
 }
 
-/// The 13 forward cell offsets of a half stencil (plus the own cell, handled apart).
+/// The 13 forward cell offsets of a half stencil (plus the own cell, handled apart), along the
+/// (fastest, middle, slowest) axes of the cell order: none reaches beyond the next slab.
 const HALF_STENCIL: [[i32; 3]; 13] = [
     [1, 0, 0],
     [-1, 1, 0],
@@ -232,11 +266,29 @@ impl NeighbourList {
             dims[k] = dims[k].div_ceil(2);
             inv_size[k] = dims[k] as f64 / len[k];
         }
-        let grid = Grid {
+        // the slowest axis of the cell order (the slab axis): the one the particles span with
+        // the most cells, so that there are many slabs to share between threads
+        let mut grid = Grid {
             origin: dom.min,
             inv_size,
             dims,
+            ax: [0, 1, 2],
         };
+        let (mut lo, mut hi) = ([usize::MAX; 3], [0usize; 3]);
+        for i in 0..n_old {
+            if keep[i] {
+                let c = grid.cell_of(&p.x[i]);
+                for k in 0..3 {
+                    lo[k] = lo[k].min(c[k]);
+                    hi[k] = hi[k].max(c[k]);
+                }
+            }
+        }
+        let span = |k: usize| if hi[k] >= lo[k] { hi[k] - lo[k] + 1 } else { 0 };
+        let slow = (0..3).rev().max_by_key(|&k| span(k)).unwrap_or(2);
+        let rest: Vec<usize> = (0..3).filter(|&k| k != slow).collect();
+        grid.ax = [rest[0], rest[1], slow];
+        let grid = grid;
         let n_cells = dims[0] * dims[1] * dims[2];
 
         // counting sort by cell: the new order of particles
@@ -331,8 +383,8 @@ impl NeighbourList {
                     }
                     'stencil: for off in HALF_STENCIL.iter() {
                         let mut c = [0usize; 3];
-                        for k in 0..3 {
-                            let v = ci[k] as i64 + off[k] as i64;
+                        for (m, &k) in grid.ax.iter().enumerate() {
+                            let v = ci[k] as i64 + off[m] as i64;
                             let d = dims[k] as i64;
                             if v < 0 || v >= d {
                                 if dom.periodic[k] {
@@ -396,22 +448,12 @@ impl NeighbourList {
             }
         }
 
-        // reverse index: pairs where each particle is second
-        self.rev_first = vec![0u32; n_new + 1];
-        for pr in &self.pairs {
-            self.rev_first[pr[1] as usize + 1] += 1;
-        }
-        for i in 0..n_new {
-            self.rev_first[i + 1] += self.rev_first[i];
-        }
-        let mut rf = self.rev_first.clone();
-        self.rev = vec![0u32; total];
-        for (k, pr) in self.pairs.iter().enumerate() {
-            let j = pr[1] as usize;
-            self.rev[rf[j] as usize] = k as u32;
-            rf[j] += 1;
-        }
-        self.index_second_sides();
+        // slabs: the cell layers across the slowest axis
+        let layer = dims[grid.ax[0]] * dims[grid.ax[1]];
+        let n_slabs = dims[grid.ax[2]];
+        self.slab_start = (0..=n_slabs).map(|s| cell_start[s * layer]).collect();
+        self.slab_wrap = dom.periodic[grid.ax[2]];
+        self.check_slabs()?;
         self.x0 = p.x.clone();
         self.builds += 1;
         Ok(removed)

@@ -5,8 +5,9 @@
 //!   x(t+dt)   = x(t) + dt v(t+dt/2)
 //!   F(t+dt), T(t+dt) from contacts, walls, gravity and external (fluid) forces
 //!   v(t+dt)   = v(t+dt/2) + dt/2 F(t+dt)/m,   w likewise
-//! Pair forces go into a per-pair buffer and are gathered per particle in a fixed order, so
-//! results are bit-identical for any number of threads.
+//! Pair forces are added to both members in a slab-coloured loop (slabs of cells; those of one
+//! colour share no particle), in an order fixed by the slabs, so results are bit-identical for
+//! any number of threads.
 
 use crate::dem::contact::{
     pair_force, rotate_into_plane, Cdt, ContactInput, ContactLaw, Epsd, HertzMindlin, Hooke,
@@ -14,7 +15,7 @@ use crate::dem::contact::{
 };
 use crate::dem::insertion::{Inserter, Template};
 use crate::dem::materials::MaterialTable;
-use crate::dem::neighbours::{Domain, NeighbourList, SecondSide};
+use crate::dem::neighbours::{Domain, NeighbourList};
 use crate::dem::particles::{Particles, PropertyId, V3};
 use crate::dem::timestep::StepLimits;
 use crate::dem::walls::{self, Wall};
@@ -321,6 +322,8 @@ impl Simulation {
     /// Contacts, walls, body and external forces at the current state.
     fn forces<C: ContactLaw, R: RollingLaw>(&mut self, law: &C, roll: &R) {
         let t0 = std::time::Instant::now();
+        body_forces(&mut self.particles, &self.gravity, self.external_force);
+        let t1 = std::time::Instant::now();
         pair_contacts(
             &mut self.nbr,
             &mut self.particles,
@@ -329,13 +332,6 @@ impl Simulation {
             law,
             roll,
             self.dt,
-        );
-        let t1 = std::time::Instant::now();
-        gather(
-            &mut self.particles,
-            &self.nbr,
-            &self.gravity,
-            self.external_force,
         );
         let t2 = std::time::Instant::now();
         if !self.walls.is_empty() {
@@ -350,8 +346,8 @@ impl Simulation {
             );
         }
         let t3 = std::time::Instant::now();
-        self.timers.add("contacts", t1 - t0);
-        self.timers.add("gather", t2 - t1);
+        self.timers.add("body", t1 - t0);
+        self.timers.add("contacts", t2 - t1);
         self.timers.add("walls", t3 - t2);
     }
 }
@@ -474,10 +470,28 @@ pub fn pair_geometry(
     ))
 }
 
-/// Every listed pair, by chunks of first members: its springs updated, its force summed into
-/// the first member at once (pairs are grouped by first member), and its share for the second
-/// member written to that member's slot of the second-side buffer (zero when apart), which the
-/// gather then reads in one stream.
+/// Body forces: f = m g (+ the external force), t = 0, before the contacts add theirs.
+fn body_forces(p: &mut Particles, g: &V3, ext: Option<PropertyId>) {
+    let ext: Option<&[V3]> = ext.map(|id| p.props.vector(id));
+    let mass = &p.mass;
+    p.f.par_iter_mut()
+        .zip(p.t.par_iter_mut())
+        .enumerate()
+        .with_min_len(CHUNK)
+        .for_each(|(i, (f, t))| {
+            *f = g * mass[i];
+            if let Some(e) = ext {
+                *f += e[i];
+            }
+            *t = V3::zeros();
+        });
+}
+
+/// Every listed pair, slab by slab: its springs updated, its force added to both members at
+/// once (Newton's third law). Slabs of one colour run in parallel: each writes only its own
+/// particles and those of the next slab, which no other slab of that colour touches. The order
+/// of the additions to any particle is fixed by the slabs, not by the threads, so any number
+/// of threads gives the same bits.
 fn pair_contacts<C: ContactLaw, R: RollingLaw>(
     nbr: &mut NeighbourList,
     p: &mut Particles,
@@ -488,6 +502,10 @@ fn pair_contacts<C: ContactLaw, R: RollingLaw>(
     dt: f64,
 ) {
     let n = p.len();
+    if nbr.slab_start.last().copied() != Some(n as u32) {
+        // no list for these particles (none yet): nothing touches
+        return;
+    }
     let kin = Kinematics {
         x: &p.x,
         v: &p.v,
@@ -498,17 +516,15 @@ fn pair_contacts<C: ContactLaw, R: RollingLaw>(
     };
     let first = &nbr.first;
     let pairs = &nbr.pairs;
-    let slot = &nbr.slot;
-    let second = SecondSides(nbr.second.as_mut_ptr(), nbr.second.len());
-    // split the per-pair and per-particle arrays into matching chunks
-    let n_chunks = n.div_ceil(CHUNK);
-    let mut jobs = Vec::with_capacity(n_chunks);
+    let slabs = &nbr.slab_start;
+    let n_slabs = slabs.len() - 1;
+    let colours: Vec<usize> = (0..n_slabs).map(|s| nbr.slab_colour(s)).collect();
+    // the per-pair arrays cut into one slice per slab
+    let mut jobs = Vec::with_capacity(n_slabs);
     let mut sh_rest = &mut nbr.shear[..];
     let mut roll_rest = &mut nbr.roll[..];
-    let (mut f_rest, mut t_rest) = (&mut p.f[..], &mut p.t[..]);
-    for c in 0..n_chunks {
-        let (a, b) = (c * CHUNK, ((c + 1) * CHUNK).min(n));
-        let np = (first[b] - first[a]) as usize;
+    for s in 0..n_slabs {
+        let np = (first[slabs[s + 1] as usize] - first[slabs[s] as usize]) as usize;
         let (sh, r1) = std::mem::take(&mut sh_rest).split_at_mut(np);
         sh_rest = r1;
         let rl: &mut [V3] = if R::HISTORY {
@@ -518,101 +534,76 @@ fn pair_contacts<C: ContactLaw, R: RollingLaw>(
         } else {
             &mut []
         };
-        let (f, r5) = std::mem::take(&mut f_rest).split_at_mut(b - a);
-        f_rest = r5;
-        let (t, r6) = std::mem::take(&mut t_rest).split_at_mut(b - a);
-        t_rest = r6;
-        jobs.push((a, b, sh, rl, f, t));
+        jobs.push((s, sh, rl));
     }
-    jobs.into_par_iter().for_each(|(a, b, sh, rl, f, t)| {
-        let base = first[a] as usize;
-        let mut scratch = V3::zeros();
-        for i in a..b {
-            let mut fi = V3::zeros();
-            let mut ti = V3::zeros();
-            for k in first[i] as usize..first[i + 1] as usize {
-                let kk = k - base;
-                let j = pairs[k][1] as usize;
-                let out = match pair_geometry(&kin, dom, i, j) {
-                    None => {
-                        // apart: the contact and its history end (written only if there was one)
-                        if sh[kk] != V3::zeros() {
-                            sh[kk] = V3::zeros();
+    let ft = ForceTorque(p.f.as_mut_ptr(), p.t.as_mut_ptr(), n);
+    for colour in 0..3 {
+        jobs.par_iter_mut()
+            .filter(|job| colours[job.0] == colour)
+            .for_each(|(s, sh, rl)| {
+                let (a, b) = (slabs[*s] as usize, slabs[*s + 1] as usize);
+                let base = first[a] as usize;
+                let mut scratch = V3::zeros();
+                for i in a..b {
+                    let mut fi = V3::zeros();
+                    let mut ti = V3::zeros();
+                    for k in first[i] as usize..first[i + 1] as usize {
+                        let kk = k - base;
+                        let j = pairs[k][1] as usize;
+                        match pair_geometry(&kin, dom, i, j) {
+                            None => {
+                                // apart: the contact and its history end (written only if set)
+                                if sh[kk] != V3::zeros() {
+                                    sh[kk] = V3::zeros();
+                                }
+                                if R::HISTORY && rl[kk] != V3::zeros() {
+                                    rl[kk] = V3::zeros();
+                                }
+                            }
+                            Some((c, arm_i, arm_j)) => {
+                                let pm =
+                                    mats.pair(kin.material[i] as usize, kin.material[j] as usize);
+                                // rotate the shear spring into the current tangent plane
+                                rotate_into_plane(&mut sh[kk], &c.n);
+                                let r = if R::HISTORY {
+                                    &mut rl[kk]
+                                } else {
+                                    &mut scratch
+                                };
+                                let pf =
+                                    pair_force(law, roll, pm, &c, arm_i, arm_j, &mut sh[kk], r, dt);
+                                fi += pf.f;
+                                ti += pf.t_i;
+                                ft.add(j, -pf.f, pf.t_j);
+                            }
                         }
-                        if R::HISTORY && rl[kk] != V3::zeros() {
-                            rl[kk] = V3::zeros();
-                        }
-                        SecondSide::default()
                     }
-                    Some((c, arm_i, arm_j)) => {
-                        let pm = mats.pair(kin.material[i] as usize, kin.material[j] as usize);
-                        // rotate the shear spring into the current tangent plane
-                        rotate_into_plane(&mut sh[kk], &c.n);
-                        let r = if R::HISTORY {
-                            &mut rl[kk]
-                        } else {
-                            &mut scratch
-                        };
-                        let pf = pair_force(law, roll, pm, &c, arm_i, arm_j, &mut sh[kk], r, dt);
-                        fi += pf.f;
-                        ti += pf.t_i;
-                        SecondSide { f: pf.f, t: pf.t_j }
-                    }
-                };
-                second.write(slot[k] as usize, out);
-            }
-            f[i - a] = fi;
-            t[i - a] = ti;
-        }
-    });
+                    ft.add(i, fi, ti);
+                }
+            });
+    }
 }
 
-/// The second-side buffer shared by the chunks of the contact loop. Every pair has its own
-/// slot (`NeighbourList::slot` is a permutation), so the chunks write disjoint elements.
+/// The force and torque arrays shared by the slabs of one colour in the contact loop.
 #[derive(Clone, Copy)]
-struct SecondSides(*mut SecondSide, usize);
-// Safety: see `write`: each element is written by exactly one pair, so by one thread.
-unsafe impl Send for SecondSides {}
-unsafe impl Sync for SecondSides {}
+struct ForceTorque(*mut V3, *mut V3, usize);
+// Safety: see `add`.
+unsafe impl Send for ForceTorque {}
+unsafe impl Sync for ForceTorque {}
 
-impl SecondSides {
+impl ForceTorque {
     #[inline(always)]
-    fn write(&self, q: usize, v: SecondSide) {
-        assert!(q < self.1);
-        // Safety: q is in bounds (checked), and `slot` maps pairs one to one onto slots, each
-        // pair being visited by one chunk only: no two threads write the same element, and
-        // nothing reads the buffer during the loop.
-        unsafe { self.0.add(q).write(v) }
+    fn add(&self, i: usize, f: V3, t: V3) {
+        assert!(i < self.2);
+        // Safety: i is in bounds (checked). Slab s writes only particles of slabs s and s + 1
+        // (or 0 after the last, when wrapping): `NeighbourList::check_slabs` verified this at
+        // the build, and slabs of one colour never share such a particle, so no element is
+        // written by two threads, and nothing else reads the arrays during the loop.
+        unsafe {
+            *self.0.add(i) += f;
+            *self.1.add(i) += t;
+        }
     }
-}
-
-/// Per particle, in a fixed order after its own pairs: gravity, external force, then its
-/// pairs as second member (Newton's third law), read in slot order.
-fn gather(p: &mut Particles, nbr: &NeighbourList, g: &V3, ext: Option<PropertyId>) {
-    let ext: Option<&[V3]> = ext.map(|id| p.props.vector(id));
-    let second = &nbr.second;
-    let rev_first = &nbr.rev_first;
-    let mass = &p.mass;
-    p.f.par_chunks_mut(CHUNK)
-        .zip(p.t.par_chunks_mut(CHUNK))
-        .enumerate()
-        .for_each(|(c, (fs, ts))| {
-            let base = c * CHUNK;
-            for k in 0..fs.len() {
-                let i = base + k;
-                let mut fi = fs[k] + g * mass[i];
-                if let Some(e) = ext {
-                    fi += e[i];
-                }
-                let mut ti = ts[k];
-                for s in &second[rev_first[i] as usize..rev_first[i + 1] as usize] {
-                    fi -= s.f;
-                    ti += s.t;
-                }
-                fs[k] = fi;
-                ts[k] = ti;
-            }
-        });
 }
 
 /// Contact of one particle with one wall (the wall is body j: infinite radius and mass).

@@ -10,7 +10,7 @@ use anyhow::{bail, Context, Result};
 use std::path::Path;
 
 const MAGIC: &[u8; 16] = b"FOAMDEM-RESTART\0";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 #[derive(Default)]
 struct W(Vec<u8>);
@@ -146,8 +146,8 @@ pub fn write(sim: &Simulation, path: &Path) -> Result<()> {
     w.v3s(&nb.shear);
     w.v3s(&nb.roll);
     w.u32s(&nb.first);
-    w.u32s(&nb.rev_first);
-    w.u32s(&nb.rev);
+    w.u32s(&nb.slab_start);
+    w.u64(nb.slab_wrap as u64);
     w.v3s(&nb.x0);
     // walls (moving walls have moved)
     w.u64(sim.walls.len() as u64);
@@ -254,20 +254,20 @@ pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
     nb.shear = r.v3s()?;
     nb.roll = r.v3s()?;
     nb.first = r.u32s()?;
-    nb.rev_first = r.u32s()?;
-    nb.rev = r.u32s()?;
+    nb.slab_start = r.u32s()?;
+    nb.slab_wrap = r.u64()? != 0;
     nb.x0 = r.v3s()?;
     if nb
         .pairs
         .iter()
         .any(|p| p[0] as usize >= n || p[1] as usize >= n)
         || nb.first.len() != n + 1
-        || nb.rev.len() != nb.pairs.len()
-        || nb.rev.iter().any(|&k| k as usize >= nb.pairs.len())
+        || nb.slab_start.last().copied() != Some(n as u32)
     {
         bail!("{file}: corrupt restart file: neighbour list does not match {n} particles");
     }
-    nb.index_second_sides();
+    nb.check_slabs()
+        .with_context(|| format!("{file}: corrupt restart file"))?;
     let nwall = r.u64()? as usize;
     if nwall != sim.walls.len() {
         bail!("{file}: {nwall} walls: expected {}", sim.walls.len());
