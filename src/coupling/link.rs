@@ -611,9 +611,22 @@ impl Link {
         let mut time = 0.0;
         for r in 0..n_ranks {
             let mut h = [0f64; STEP_HEADER_LEN];
-            self.comm()
-                .process_at_rank(r as i32)
-                .receive_into_with_tag(&mut h[..], TAG_STEP_HEADER);
+            // the wait for the fluid solve: test and nap instead of MPI's busy poll, so the
+            // core is left to OpenFOAM while it solves
+            let proc = self.comm().process_at_rank(r as i32);
+            mpi::request::scope(|scope| {
+                let mut req =
+                    proc.immediate_receive_into_with_tag(scope, &mut h[..], TAG_STEP_HEADER);
+                loop {
+                    match req.test() {
+                        Ok(_) => break,
+                        Err(pending) => {
+                            req = pending;
+                            std::thread::sleep(Duration::from_micros(50));
+                        }
+                    }
+                }
+            });
             if command.is_some_and(|c| c != h[0]) {
                 bail!(
                     "OpenFOAM ranks disagree on whether to stop (rank {r} sent command {})",

@@ -9,6 +9,7 @@
 
 #include <dlfcn.h>
 #include <unistd.h>
+#include <time.h>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -23,6 +24,30 @@ namespace functionObjects
 }
 
 using namespace Foam;
+
+namespace
+{
+    // Receive without spinning: MPI_Recv busy-polls a core for the whole wait, which here is
+    // the DEM's coupling interval, and on a machine shared with the DEM's threads that core is
+    // taken from them. Test, then sleep briefly: at most ~50 us of added latency per exchange.
+    void politeRecv
+    (
+        void* buf, int count, MPI_Datatype type, int src, int tag, MPI_Comm comm,
+        MPI_Status* st
+    )
+    {
+        MPI_Request rq;
+        MPI_Irecv(buf, count, type, src, tag, comm, &rq);
+        int done = 0;
+        const timespec nap{0, 50000};
+        for (;;)
+        {
+            MPI_Test(&rq, &done, st);
+            if (done) return;
+            nanosleep(&nap, nullptr);
+        }
+    }
+}
 
 void Foam::functionObjects::foamdemCoupling::abortJob(const std::string& msg) const
 {
@@ -301,7 +326,7 @@ void Foam::functionObjects::foamdemCoupling::exchange()
     MPI_Send(b, int(fluidBuf_.size()), MPI_DOUBLE, 0, foamdem::tagFluidFields, inter_);
 
     MPI_Status st;
-    MPI_Recv(couplingBuf_.data(), int(couplingBuf_.size()), MPI_DOUBLE, 0,
+    politeRecv(couplingBuf_.data(), int(couplingBuf_.size()), MPI_DOUBLE, 0,
         foamdem::tagCouplingFields, inter_, &st);
     int count = 0;
     MPI_Get_count(&st, MPI_DOUBLE, &count);
