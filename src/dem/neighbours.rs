@@ -5,7 +5,9 @@
 //! that can touch in between. At each build the particles are sorted by cell (a counting sort
 //! that also makes each cell a contiguous index range and keeps neighbours close in memory),
 //! particles that left a non-periodic domain are removed, periodic coordinates are wrapped, and
-//! contact histories move with their pairs.
+//! contact histories move with their pairs. The cell order puts the axis the particles span
+//! most last, so its cell layers (slabs) are contiguous index ranges; a half stencil reaches
+//! at most the next slab, which the contact loop's colouring relies on.
 
 use crate::dem::particles::{Particles, V3};
 use anyhow::{bail, Result};
@@ -77,7 +79,7 @@ impl Domain {
     }
 }
 
-/// The pair list with its contact histories and per-pair force buffer.
+/// The pair list with its contact histories and slabs.
 #[derive(Debug, Clone, Default)]
 pub struct NeighbourList {
     /// Absolute skin [m].
