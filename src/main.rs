@@ -1,6 +1,6 @@
 //! The `foamdem` command: run or check a case.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use foamdem::dem::insertion::{region_volume, Template};
 use foamdem::dem::materials::MaterialTable;
@@ -161,6 +161,12 @@ fn check(case: PathBuf) -> Result<()> {
     // per particle: state arrays ~ 160 B, wall springs 24 B per wall, ~7 listed pairs of ~110 B
     let per = 160.0 + 24.0 * cfg.walls.len() as f64 + 7.0 * 110.0;
     println!("memory: about {:.1} MB", n * per / 1e6);
+    if let Some(f) = &cfg.restart.from {
+        let path = paths.case_dir.join(f);
+        foamdem::io::restart::check_header(&path)
+            .with_context(|| format!("{}: restart.from", paths.json.display()))?;
+        println!("restart: resumes from {}", path.display());
+    }
     for w in lim.warnings() {
         println!("warning: {w}");
     }

@@ -176,6 +176,36 @@ pub fn write(sim: &Simulation, path: &Path) -> Result<()> {
 
 /// Loads a restart file into a run built from the same case (`Simulation::from_config` with
 /// no insertion done yet); checks that the case and the file agree.
+/// Reads and checks the magic word and format version at the start of a restart file.
+fn header(r: &mut R) -> Result<()> {
+    if r.take(16)? != MAGIC {
+        bail!("{}: not a foamdem restart file (bad magic word)", r.file);
+    }
+    let v = r.u64()?;
+    if v != VERSION as u64 {
+        bail!(
+            "{}: restart version {v}: expected {VERSION} (written by another foamdem version)",
+            r.file
+        );
+    }
+    Ok(())
+}
+
+/// Checks that `path` is a restart file this build can resume from (magic word and format
+/// version only), for `foamdem check`.
+pub fn check_header(path: &Path) -> Result<()> {
+    use std::io::Read;
+    let mut bytes = Vec::with_capacity(24);
+    std::fs::File::open(path)
+        .and_then(|f| f.take(24).read_to_end(&mut bytes))
+        .with_context(|| format!("{}: cannot read restart file", path.display()))?;
+    header(&mut R {
+        b: &bytes,
+        at: 0,
+        file: path.display().to_string(),
+    })
+}
+
 pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
     let bytes = std::fs::read(path)
         .with_context(|| format!("{}: cannot read restart file", path.display()))?;
@@ -185,13 +215,7 @@ pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
         at: 0,
         file: file.clone(),
     };
-    if r.take(16)? != MAGIC {
-        bail!("{file}: not a foamdem restart file (bad magic word)");
-    }
-    let v = r.u64()?;
-    if v != VERSION as u64 {
-        bail!("{file}: restart version {v}: expected {VERSION}");
-    }
+    header(&mut r)?;
     sim.step = r.u64()?;
     sim.time = r.f64()?;
     sim.removed = r.u64()?;
