@@ -473,6 +473,11 @@ fn sample_weights(
         return 0;
     }
     let mesh = locator.mesh();
+    // where a walk starts for a point beyond `face` of the centre cell
+    let across = |face: u32| {
+        mesh.other_cell(face as usize, centre_cell)
+            .unwrap_or(centre_cell)
+    };
     let ns = samples.len();
     let mut inside = 0usize;
     match tol {
@@ -505,10 +510,7 @@ fn sample_weights(
                     Some(q) => q,
                     None => {
                         // the set's first point: walk from across its first crossed face
-                        let first = mask.trailing_zeros() as usize;
-                        let from = mesh
-                            .other_cell(planes[first].face as usize, centre_cell)
-                            .unwrap_or(centre_cell);
+                        let from = across(planes[mask.trailing_zeros() as usize].face);
                         // the cell across that face, tested through its own near planes (one
                         // pass for the test and the planes later points need); else a walk
                         let lo = planes.len();
@@ -549,21 +551,18 @@ fn sample_weights(
                     }
                 };
                 let set = &sets[q];
-                let same = set.cell != u32::MAX
-                    && set.tol.is_some_and(|t| {
-                        planes[set.planes.clone()]
-                            .iter()
-                            .all(|p| p.dist + o.dot(&p.normal) <= t)
-                    });
+                // (no tolerance when the set's cell is not simple or outside the mesh)
+                let same = set.tol.is_some_and(|t| {
+                    planes[set.planes.clone()]
+                        .iter()
+                        .all(|p| p.dist + o.dot(&p.normal) <= t)
+                });
                 if same {
                     sets[q].count += 1;
                     inside += 1;
                 } else {
                     // not where its set's first point was (a general mesh): walk
-                    let first = mask.trailing_zeros() as usize;
-                    let from = mesh
-                        .other_cell(planes[first].face as usize, centre_cell)
-                        .unwrap_or(centre_cell);
+                    let from = across(planes[mask.trailing_zeros() as usize].face);
                     if let Some(c) = locator.locate(&(x + o), Some(from)) {
                         inside += 1;
                         add_count(&mut buf.cells, &mut buf.weights, start, c, 1);
@@ -593,12 +592,7 @@ fn sample_weights(
                 let cell = match tol {
                     Some(tol) => match planes.iter().find(|p| p.dist + o.dot(&p.normal) > tol) {
                         None => Some(centre_cell),
-                        Some(p) => {
-                            let from = mesh
-                                .other_cell(p.face as usize, centre_cell)
-                                .unwrap_or(centre_cell);
-                            locator.locate(&(x + o), Some(from))
-                        }
+                        Some(p) => locator.locate(&(x + o), Some(across(p.face))),
                     },
                     None => locator.locate(&(x + o), Some(centre_cell)),
                 };
