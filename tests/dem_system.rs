@@ -123,14 +123,21 @@ fn settling_case(threads: Option<usize>, count: usize) -> String {
 
 #[test]
 fn settling_bed_comes_to_rest_without_loss_or_deep_overlap() {
-    // 2000 spheres d = 1 mm dropped into a box: after 0.25 s at rest (no particle has the
-    // kinetic energy to rise by 1% of its diameter: v^2 / (2 g d) < 0.01), none lost, no
-    // overlap above 1% of a radius
+    // 2000 spheres d = 1 mm dropped into a box come to rest (no particle has the kinetic
+    // energy to rise by 1% of its diameter: v^2 / (2 g d) < 0.01) within 0.4 s (checked every
+    // 0.025 s from 0.25 s: without rolling resistance the last spheres rolling on top of the
+    // bed stop at a time that depends on round-off: 0.25-0.29 s seen), none lost, no overlap
+    // above 1% of a radius
     let mut sim = sim_from(&settling_case(None, 2000));
     let n0 = sim.particles.len();
-    sim.advance((0.25 / sim.dt) as u64).unwrap();
+    let vmax_of = |sim: &Simulation| sim.particles.v.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    let at_rest = |v: f64| v * v / (2.0 * 9.81 * 0.001) < 0.01;
+    sim.advance((0.25 / sim.dt).round() as u64).unwrap();
+    while !at_rest(vmax_of(&sim)) && sim.time < 0.4 - 1e-9 {
+        sim.advance((0.025 / sim.dt).round() as u64).unwrap();
+    }
     let p = &sim.particles;
-    let vmax = p.v.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    let vmax = vmax_of(&sim);
     let mut worst = 0.0f64;
     for &[i, j] in &sim.nbr.pairs {
         let (i, j) = (i as usize, j as usize);
@@ -141,7 +148,8 @@ fn settling_bed_comes_to_rest_without_loss_or_deep_overlap() {
         worst = worst.max((p.radius[i] - p.x[i][2]) / p.radius[i]);
     }
     eprintln!(
-        "settling bed: {} of {n0} particles, max speed {vmax:.3e} m/s, worst overlap {:.3}% of r",
+        "settling bed at t = {:.3} s: {} of {n0} particles, max speed {vmax:.3e} m/s, worst overlap {:.3}% of r",
+        sim.time,
         p.len(),
         100.0 * worst
     );
@@ -235,18 +243,23 @@ fn particles_leaving_the_domain_are_removed_and_counted() {
 fn periodic_slabs_give_all_pair_forces_and_identical_threads() {
     use foamdem::dem::contact::{pair_force, HertzMindlin, NoRolling};
     use foamdem::dem::sim::{pair_geometry, Kinematics};
+    // a 5 x 5 mm cross-section and a packing fraction of 0.27 before the radii grow
+    let (side, count) = (0.005, |lx: f64| {
+        (lx * 0.005 * 0.005 * 0.27 / (4.0 / 3.0 * std::f64::consts::PI * 0.0004f64.powi(3)))
+            as usize
+    });
     let case = |lx: f64, threads: usize| {
         let json = two_material_case(
             (1e7, 0.3, 0.5, 0.4, 2500.0),
             (1e7, 0.3, 0.5, 0.4),
             &format!(
                 r#""contact": {{ "model": "hertzMindlin" }}, "dt": 2e-6, "end_time": 1.0, "gravity": [0, 0, 0], "threads": {threads},
-                   "insertion": [{{ "type": "pack", "template": "t", "count": 900, "seed": 7, "region": {{ "type": "box", "min": [0, 0, 0], "max": [{lx}, 0.008, 0.008] }} }}]"#
+                   "insertion": [{{ "type": "pack", "template": "t", "count": {}, "seed": 7, "region": {{ "type": "box", "min": [0, 0, 0], "max": [{lx}, {side}, {side}] }} }}]"#, count(lx)
             ),
         )
         .replace(
             r#""domain": { "min": [-1, -1, -1], "max": [1, 1, 1] }"#,
-            &format!(r#""domain": {{ "min": [0, 0, 0], "max": [{lx}, 0.008, 0.008], "periodic": [true, true, true] }}"#),
+            &format!(r#""domain": {{ "min": [0, 0, 0], "max": [{lx}, {side}, {side}], "periodic": [true, true, true] }}"#),
         )
         .replace("\"radius\": 0.001", "\"radius\": 0.0004");
         let mut sim = sim_from(&json);
@@ -269,9 +282,10 @@ fn periodic_slabs_give_all_pair_forces_and_identical_threads() {
         sim.refresh_forces().unwrap();
         sim
     };
-    // a box length along x whose slab count is odd (the slab axis is x, the longest)
+    // a box length along x whose slab count is odd (the slab axis is x, the longest; counts
+    // of 8 and more are rounded to a multiple of 4, so 5 or 7)
     let lx = (0..40)
-        .map(|k| 0.0124 + 0.0003 * k as f64)
+        .map(|k| 0.0055 + 0.0001 * k as f64)
         .find(|&lx| {
             let s = case(lx, 1);
             let n = s.nbr.slab_start.len() - 1;

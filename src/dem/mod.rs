@@ -7,5 +7,6 @@ pub mod neighbours;
 pub mod particles;
 pub mod rng;
 pub mod sim;
+pub mod team;
 pub mod timestep;
 pub mod walls;

@@ -290,6 +290,33 @@ impl NeighbourList {
         let slow = (0..3).rev().max_by_key(|&k| span(k)).unwrap_or(2);
         let rest: Vec<usize> = (0..3).filter(|&k| k != slow).collect();
         grid.ax = [rest[0], rest[1], slow];
+        // The slabs: threads share each colour's slabs by their pairs, so an even number of
+        // equal slabs per colour balances 2 or 4 threads. Along a closed axis the cells span
+        // the particles only (no empty slabs at the ends); their count is rounded down to a
+        // multiple of 4 (wider cells, still at least one cut-off: the same pairs).
+        let mut extent = len[slow];
+        if !dom.periodic[slow] && hi[slow] >= lo[slow] {
+            let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
+            for i in 0..n_old {
+                if keep[i] {
+                    a = a.min(p.x[i][slow]);
+                    b = b.max(p.x[i][slow]);
+                }
+            }
+            grid.origin[slow] = a;
+            extent = b - a;
+            dims[slow] = ((extent / cut).floor() as usize).clamp(1, 1 << 10);
+        }
+        if dims[slow] >= 8 {
+            dims[slow] -= dims[slow] % 4;
+        }
+        // cells at least one cut-off wide (one cell when the particles lie in a thinner layer)
+        grid.inv_size[slow] = if extent > cut {
+            dims[slow] as f64 / extent
+        } else {
+            1.0 / cut
+        };
+        grid.dims = dims;
         let grid = grid;
         let n_cells = dims[0] * dims[1] * dims[2];
 

@@ -17,13 +17,14 @@ use crate::dem::insertion::{Inserter, Template};
 use crate::dem::materials::MaterialTable;
 use crate::dem::neighbours::{Domain, NeighbourList};
 use crate::dem::particles::{Particles, PropertyId, V3};
+use crate::dem::team::{share, share_equal, SpinBarrier};
 use crate::dem::timestep::StepLimits;
 use crate::dem::walls::{self, Wall};
 use crate::io::config::{Config, ContactSpec, RollingSpec};
 use crate::timers::StageTimers;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 /// The contact law of a run, matched once per call of [`Simulation::advance`].
 #[derive(Debug, Clone, Copy)]
@@ -76,6 +77,8 @@ pub struct Simulation {
     pub implicit_drag: Option<(PropertyId, PropertyId)>,
     /// Per particle, a bit per wall that it may touch before the next neighbour build.
     wall_near: Vec<u32>,
+    /// Every insertion has finished (derived from the inserters, not saved).
+    inserted_all: bool,
     pool: Option<Arc<rayon::ThreadPool>>,
 }
 
@@ -158,6 +161,7 @@ impl Simulation {
             external_force: None,
             implicit_drag: None,
             wall_near: Vec::new(),
+            inserted_all: false,
             pool,
         };
         if fresh {
@@ -191,12 +195,24 @@ impl Simulation {
     pub fn refresh_forces(&mut self) -> Result<()> {
         self.neighbours(true)?;
         match (self.contact, self.rolling) {
-            (ContactModel::HertzMindlin(c), RollingModel::None) => self.forces(&c, &NoRolling),
-            (ContactModel::HertzMindlin(c), RollingModel::Cdt(r)) => self.forces(&c, &r),
-            (ContactModel::HertzMindlin(c), RollingModel::Epsd(r)) => self.forces(&c, &r),
-            (ContactModel::Hooke(c), RollingModel::None) => self.forces(&c, &NoRolling),
-            (ContactModel::Hooke(c), RollingModel::Cdt(r)) => self.forces(&c, &r),
-            (ContactModel::Hooke(c), RollingModel::Epsd(r)) => self.forces(&c, &r),
+            (ContactModel::HertzMindlin(c), RollingModel::None) => {
+                _ = self.forces(&c, &NoRolling, After::Nothing)
+            }
+            (ContactModel::HertzMindlin(c), RollingModel::Cdt(r)) => {
+                _ = self.forces(&c, &r, After::Nothing)
+            }
+            (ContactModel::HertzMindlin(c), RollingModel::Epsd(r)) => {
+                _ = self.forces(&c, &r, After::Nothing)
+            }
+            (ContactModel::Hooke(c), RollingModel::None) => {
+                _ = self.forces(&c, &NoRolling, After::Nothing)
+            }
+            (ContactModel::Hooke(c), RollingModel::Cdt(r)) => {
+                _ = self.forces(&c, &r, After::Nothing)
+            }
+            (ContactModel::Hooke(c), RollingModel::Epsd(r)) => {
+                _ = self.forces(&c, &r, After::Nothing)
+            }
         }
         Ok(())
     }
@@ -222,24 +238,38 @@ impl Simulation {
         roll: &R,
         n: u64,
     ) -> Result<()> {
-        for _ in 0..n {
-            let drag = self.implicit_drag;
-            self.timers.time("integration", || {
-                half_kick_drift(&mut self.particles, self.dt, drag)
-            });
+        // Velocity Verlet. The force evaluation ends with the closing half kick of its step and
+        // the opening half kick and drift of the next, in one pass over the particles (the
+        // same operations in the same order as two passes), the skin check riding along; the
+        // last step of a call only closes, so the state between calls is complete.
+        let drag = self.implicit_drag;
+        let (dt, lim2) = (self.dt, 0.25 * self.nbr.skin * self.nbr.skin);
+        if n == 0 {
+            return Ok(());
+        }
+        let mut moved = self.timers.time("integration", || {
+            kick_drift(&mut self.particles, dt, drag, &self.nbr.x0, lim2)
+        });
+        for s in 0..n {
             for w in &mut self.walls {
-                w.advance(self.dt);
+                w.advance(dt);
             }
             self.step += 1;
-            self.time = self.step as f64 * self.dt;
+            self.time = self.step as f64 * dt;
             let t0 = std::time::Instant::now();
             let inserted = self.insert_due_at(self.time)?;
             self.timers.add("insertion", t0.elapsed());
-            self.neighbours(inserted > 0)?;
-            self.forces(law, roll);
-            self.timers.time("integration", || {
-                half_kick(&mut self.particles, self.dt, drag)
-            });
+            let t0 = std::time::Instant::now();
+            if inserted > 0 || moved || self.nbr.builds == 0 {
+                self.rebuild()?;
+            }
+            self.timers.add("neighbours", t0.elapsed());
+            let after = if s + 1 < n {
+                After::KickDrift { lim2 }
+            } else {
+                After::HalfKick
+            };
+            moved = self.forces(law, roll, after);
         }
         Ok(())
     }
@@ -249,6 +279,9 @@ impl Simulation {
     }
 
     fn insert_due_at(&mut self, t: f64) -> Result<usize> {
+        if self.inserted_all {
+            return Ok(0);
+        }
         let mut n = 0;
         for (k, ins) in self.inserters.iter_mut().enumerate() {
             n += ins.insert_due(
@@ -260,6 +293,8 @@ impl Simulation {
                 &self.walls,
             )?;
         }
+        // a bed built from many insertions should not pay for them every step after
+        self.inserted_all = self.inserters.iter().all(|ins| ins.done);
         Ok(n)
     }
 
@@ -319,36 +354,25 @@ impl Simulation {
         }
     }
 
-    /// Contacts, walls, body and external forces at the current state.
-    fn forces<C: ContactLaw, R: RollingLaw>(&mut self, law: &C, roll: &R) {
-        let t0 = std::time::Instant::now();
-        body_forces(&mut self.particles, &self.gravity, self.external_force);
-        let t1 = std::time::Instant::now();
-        pair_contacts(
-            &mut self.nbr,
-            &mut self.particles,
-            &self.materials,
-            &self.domain,
-            law,
-            roll,
-            self.dt,
-        );
-        let t2 = std::time::Instant::now();
-        if !self.walls.is_empty() {
-            wall_contacts(
-                &mut self.particles,
-                &self.wall_near,
-                &self.walls,
-                &self.materials,
-                law,
-                roll,
-                self.dt,
-            );
-        }
-        let t3 = std::time::Instant::now();
-        self.timers.add("body", t1 - t0);
-        self.timers.add("contacts", t2 - t1);
-        self.timers.add("walls", t3 - t2);
+    /// Body, external, wall and pair forces at the current state.
+    /// Then does what `after` says; returns whether the drift (if any) moved some particle
+    /// more than half the skin since the last neighbour build.
+    fn forces<C: ContactLaw, R: RollingLaw>(&mut self, law: &C, roll: &R, after: After) -> bool {
+        let env = ForceEnv {
+            gravity: self.gravity,
+            external: self.external_force,
+            near: &self.wall_near,
+            walls: &self.walls,
+            mats: &self.materials,
+            dom: &self.domain,
+            dt: self.dt,
+            drag: self.implicit_drag,
+        };
+        let t = all_forces(&mut self.nbr, &mut self.particles, &env, law, roll, after);
+        self.timers.add("body+walls", t.body_walls);
+        self.timers.add("contacts", t.contacts);
+        self.timers.add("integration", t.integration);
+        t.moved
     }
 }
 
@@ -376,10 +400,52 @@ fn kick(v: &mut V3, f: &V3, im: f64, h: f64, drag: Drag, i: usize) {
     }
 }
 
-/// v += dt/2 F/m, w += dt/2 T/I, then x += dt v. Chunks in parallel, plain loops inside.
-fn half_kick_drift(p: &mut Particles, dt: f64, drag_ids: Option<(PropertyId, PropertyId)>) {
+/// Verlet for particle i: `kicks` half kicks v += h F/m, w += h T/I (2: the end of the last
+/// step, then the start of this one, with the same forces; 1: one of them), then, if `drift`,
+/// x += dt v. Returns |x - x0|^2 after.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn verlet_one(
+    x: &mut V3,
+    v: &mut V3,
+    w: &mut V3,
+    f: &V3,
+    t: &V3,
+    im: f64,
+    ii: f64,
+    h: f64,
+    drag: Drag,
+    i: usize,
+    kicks: u32,
+    drift: bool,
+    x0: &V3,
+) -> f64 {
+    for _ in 0..kicks {
+        kick(v, f, im, h, drag, i);
+        *w += t * (h * ii);
+    }
+    if drift {
+        *x += *v * (2.0 * h);
+        (*x - x0).norm_squared()
+    } else {
+        0.0
+    }
+}
+
+/// The opening half kick and drift of a step (the first of a call to `advance`); returns
+/// whether some particle is now more than half the skin (`lim2` = (skin/2)^2) from where it
+/// was at the last build `x0`.
+fn kick_drift(
+    p: &mut Particles,
+    dt: f64,
+    drag_ids: Option<(PropertyId, PropertyId)>,
+    x0: &[V3],
+    lim2: f64,
+) -> bool {
     let h = 0.5 * dt;
     let drag: Drag = drag_ids.map(|(b, u)| (p.props.scalar(b), p.props.vector(u)));
+    let have_x0 = x0.len() == p.x.len();
+    let zero = V3::zeros();
     p.x.par_chunks_mut(CHUNK)
         .zip(p.v.par_chunks_mut(CHUNK))
         .zip(p.w.par_chunks_mut(CHUNK))
@@ -388,32 +454,21 @@ fn half_kick_drift(p: &mut Particles, dt: f64, drag_ids: Option<(PropertyId, Pro
         .zip(p.inv_mass.par_chunks(CHUNK))
         .zip(p.inv_inertia.par_chunks(CHUNK))
         .enumerate()
-        .for_each(|(c, ((((((x, v), w), f), t), im), ii))| {
+        .map(|(c, ((((((x, v), w), f), t), im), ii))| {
+            let base = c * CHUNK;
+            let mut far = !have_x0;
             for k in 0..x.len() {
-                kick(&mut v[k], &f[k], im[k], h, drag, c * CHUNK + k);
-                w[k] += t[k] * (h * ii[k]);
-                x[k] += v[k] * dt;
+                let i = base + k;
+                let r0 = if have_x0 { &x0[i] } else { &zero };
+                let d2 = verlet_one(
+                    &mut x[k], &mut v[k], &mut w[k], &f[k], &t[k], im[k], ii[k], h, drag, i, 1,
+                    true, r0,
+                );
+                far |= have_x0 && d2 > lim2;
             }
-        });
-}
-
-/// v += dt/2 F/m, w += dt/2 T/I.
-fn half_kick(p: &mut Particles, dt: f64, drag_ids: Option<(PropertyId, PropertyId)>) {
-    let h = 0.5 * dt;
-    let drag: Drag = drag_ids.map(|(b, u)| (p.props.scalar(b), p.props.vector(u)));
-    p.v.par_chunks_mut(CHUNK)
-        .zip(p.w.par_chunks_mut(CHUNK))
-        .zip(p.f.par_chunks(CHUNK))
-        .zip(p.t.par_chunks(CHUNK))
-        .zip(p.inv_mass.par_chunks(CHUNK))
-        .zip(p.inv_inertia.par_chunks(CHUNK))
-        .enumerate()
-        .for_each(|(c, (((((v, w), f), t), im), ii))| {
-            for k in 0..v.len() {
-                kick(&mut v[k], &f[k], im[k], h, drag, c * CHUNK + k);
-                w[k] += t[k] * (h * ii[k]);
-            }
-        });
+            far
+        })
+        .reduce(|| false, |a, b| a || b)
 }
 
 /// The particle state a contact needs, borrowed apart from the force arrays.
@@ -470,117 +525,351 @@ pub fn pair_geometry(
     ))
 }
 
-/// Body forces: f = m g (+ the external force), t = 0, before the contacts add theirs.
-fn body_forces(p: &mut Particles, g: &V3, ext: Option<PropertyId>) {
-    let ext: Option<&[V3]> = ext.map(|id| p.props.vector(id));
-    let mass = &p.mass;
-    p.f.par_iter_mut()
-        .zip(p.t.par_iter_mut())
-        .enumerate()
-        .with_min_len(CHUNK)
-        .for_each(|(i, (f, t))| {
-            *f = g * mass[i];
-            if let Some(e) = ext {
-                *f += e[i];
-            }
-            *t = V3::zeros();
-        });
+/// What the force evaluation reads besides the particles and the pair list.
+struct ForceEnv<'a> {
+    gravity: V3,
+    external: Option<PropertyId>,
+    /// Per particle, a bit per wall it may touch.
+    near: &'a [u32],
+    walls: &'a [Wall],
+    mats: &'a MaterialTable,
+    dom: &'a Domain,
+    dt: f64,
+    /// Implicit drag properties (beta, fluid velocity), for the kicks.
+    drag: Option<(PropertyId, PropertyId)>,
 }
 
-/// Every listed pair, slab by slab: its springs updated, its force added to both members at
-/// once (Newton's third law). Slabs of one colour run in parallel: each writes only its own
-/// particles and those of the next slab, which no other slab of that colour touches. The order
-/// of the additions to any particle is fixed by the slabs, not by the threads, so any number
-/// of threads gives the same bits.
-fn pair_contacts<C: ContactLaw, R: RollingLaw>(
+/// What the team does once the forces are complete.
+#[derive(Clone, Copy)]
+enum After {
+    Nothing,
+    /// The closing half kick of the step.
+    HalfKick,
+    /// The closing half kick, then the next step's opening half kick and drift, with the skin
+    /// check against the last build (`lim2` = (skin/2)^2).
+    KickDrift {
+        lim2: f64,
+    },
+}
+
+/// Wall-clock times of the steps of `all_forces`, and the skin check's answer.
+struct ForceTimes {
+    body_walls: std::time::Duration,
+    contacts: std::time::Duration,
+    integration: std::time::Duration,
+    moved: bool,
+}
+
+/// All forces and torques, by the threads of the pool as one team (`team.rs`), in two named
+/// steps separated by barriers:
+/// 1. body and walls, one writer per particle: f = m g (+ the external force) + the contacts
+///    with the walls it may touch, t = their torques (chunks of particles shared out);
+/// 2. every listed pair, slab by slab, its springs updated and its force added to both members
+///    at once (Newton's third law). Slabs of one colour are shared out: each writes only its
+///    own particles and those of the next slab, which no other slab of that colour touches;
+///    a barrier closes each colour. The order of the additions to any particle is fixed by the
+///    slabs, not by the threads, so any number of threads gives the same bits;
+/// 3. what `after` asks: the Verlet kicks and drift, chunks of particles shared out.
+fn all_forces<C: ContactLaw, R: RollingLaw>(
     nbr: &mut NeighbourList,
     p: &mut Particles,
-    mats: &MaterialTable,
-    dom: &Domain,
+    env: &ForceEnv,
     law: &C,
     roll: &R,
-    dt: f64,
-) {
+    after: After,
+) -> ForceTimes {
     let n = p.len();
-    if nbr.slab_start.last().copied() != Some(n as u32) {
-        // no list for these particles (none yet): nothing touches
-        return;
+    let dt = env.dt;
+    let mats = env.mats;
+    let dom = env.dom;
+    // step 1's work: chunks of particles with their wall springs
+    let nw = env.walls.len();
+    let n_chunks = n.div_ceil(CHUNK);
+    // (first particle, wall springs, wall rolling springs) of each chunk
+    type Chunk<'s> = Mutex<(usize, &'s mut [V3], &'s mut [V3])>;
+    let mut chunks: Vec<Chunk> = Vec::with_capacity(n_chunks);
+    {
+        let mut sh_rest = &mut p.wall_shear[..];
+        let mut rl_rest = &mut p.wall_roll[..];
+        let roll_walls = R::HISTORY && p.wall_roll_on;
+        for c in 0..n_chunks {
+            let len = (n - c * CHUNK).min(CHUNK) * nw;
+            let (sh, r1) = std::mem::take(&mut sh_rest).split_at_mut(len);
+            sh_rest = r1;
+            let rl: &mut [V3] = if roll_walls {
+                let (rl, r2) = std::mem::take(&mut rl_rest).split_at_mut(len);
+                rl_rest = r2;
+                rl
+            } else {
+                &mut []
+            };
+            chunks.push(Mutex::new((c * CHUNK, sh, rl)));
+        }
     }
-    let kin = Kinematics {
-        x: &p.x,
-        v: &p.v,
-        w: &p.w,
-        radius: &p.radius,
-        mass: &p.mass,
-        material: &p.material,
-    };
+    // step 2's work: the per-pair arrays cut into one slice per slab, the slabs by colour
+    let have_list = nbr.slab_start.last().copied() == Some(n as u32);
     let first = &nbr.first;
     let pairs = &nbr.pairs;
+    let x0 = &nbr.x0;
     let slabs = &nbr.slab_start;
-    let n_slabs = slabs.len() - 1;
-    let colours: Vec<usize> = (0..n_slabs).map(|s| nbr.slab_colour(s)).collect();
-    // the per-pair arrays cut into one slice per slab
-    let mut jobs = Vec::with_capacity(n_slabs);
-    let mut sh_rest = &mut nbr.shear[..];
-    let mut roll_rest = &mut nbr.roll[..];
+    let n_slabs = if have_list { slabs.len() - 1 } else { 0 };
+    let mut by_colour: [Vec<usize>; 3] = Default::default();
     for s in 0..n_slabs {
-        let np = (first[slabs[s + 1] as usize] - first[slabs[s] as usize]) as usize;
-        let (sh, r1) = std::mem::take(&mut sh_rest).split_at_mut(np);
-        sh_rest = r1;
-        let rl: &mut [V3] = if R::HISTORY {
-            let (rl, r4) = std::mem::take(&mut roll_rest).split_at_mut(np);
-            roll_rest = r4;
-            rl
-        } else {
-            &mut []
-        };
-        jobs.push((s, sh, rl));
+        by_colour[nbr.slab_colour(s)].push(s);
     }
+    let mut jobs: Vec<Mutex<(&mut [V3], &mut [V3])>> = Vec::with_capacity(n_slabs);
+    {
+        let mut sh_rest = &mut nbr.shear[..];
+        let mut roll_rest = &mut nbr.roll[..];
+        for s in 0..n_slabs {
+            let np = (first[slabs[s + 1] as usize] - first[slabs[s] as usize]) as usize;
+            let (sh, r1) = std::mem::take(&mut sh_rest).split_at_mut(np);
+            sh_rest = r1;
+            let rl: &mut [V3] = if R::HISTORY {
+                let (rl, r4) = std::mem::take(&mut roll_rest).split_at_mut(np);
+                roll_rest = r4;
+                rl
+            } else {
+                &mut []
+            };
+            jobs.push(Mutex::new((sh, rl)));
+        }
+    }
+    let ext: Option<&[V3]> = env.external.map(|id| p.props.vector(id));
+    let drag: Drag = env
+        .drag
+        .map(|(b, u)| (p.props.scalar(b), p.props.vector(u)));
     let ft = ForceTorque(p.f.as_mut_ptr(), p.t.as_mut_ptr(), n);
-    for colour in 0..3 {
-        jobs.par_iter_mut()
-            .filter(|job| colours[job.0] == colour)
-            .for_each(|(s, sh, rl)| {
-                let (a, b) = (slabs[*s] as usize, slabs[*s + 1] as usize);
-                let base = first[a] as usize;
-                let mut scratch = V3::zeros();
-                for i in a..b {
-                    let mut fi = V3::zeros();
-                    let mut ti = V3::zeros();
-                    for k in first[i] as usize..first[i + 1] as usize {
-                        let kk = k - base;
-                        let j = pairs[k][1] as usize;
-                        match pair_geometry(&kin, dom, i, j) {
-                            None => {
-                                // apart: the contact and its history end (written only if set)
-                                if sh[kk] != V3::zeros() {
-                                    sh[kk] = V3::zeros();
-                                }
-                                if R::HISTORY && rl[kk] != V3::zeros() {
-                                    rl[kk] = V3::zeros();
-                                }
-                            }
-                            Some((c, arm_i, arm_j)) => {
-                                let pm =
-                                    mats.pair(kin.material[i] as usize, kin.material[j] as usize);
-                                // rotate the shear spring into the current tangent plane
-                                rotate_into_plane(&mut sh[kk], &c.n);
-                                let r = if R::HISTORY {
-                                    &mut rl[kk]
-                                } else {
-                                    &mut scratch
-                                };
-                                let pf =
-                                    pair_force(law, roll, pm, &c, arm_i, arm_j, &mut sh[kk], r, dt);
-                                fi += pf.f;
-                                ti += pf.t_i;
-                                ft.add(j, -pf.f, pf.t_j);
-                            }
+    // positions and velocities: read by steps 1 and 2, written by step 3
+    let (xs, vs, ws) = (
+        Shared::new(&mut p.x),
+        Shared::new(&mut p.v),
+        Shared::new(&mut p.w),
+    );
+    let (radius, mass, material) = (&p.radius, &p.mass, &p.material);
+    let (inv_mass, inv_inertia) = (&p.inv_mass, &p.inv_inertia);
+
+    // 1. body and walls of particle i (wall springs `shears`, `rolls`: its own, one per wall)
+    let body_and_walls = |kin: &Kinematics, i: usize, shears: &mut [V3], rolls: &mut [V3]| {
+        let mut f = env.gravity * kin.mass[i];
+        if let Some(e) = ext {
+            f += e[i];
+        }
+        let mut t = V3::zeros();
+        let mask = if nw == 0 { 0 } else { env.near[i] };
+        if mask != 0 {
+            for (k, wall) in env.walls.iter().enumerate() {
+                if k < 32 && mask & (1 << k) == 0 {
+                    continue;
+                }
+                match wall_geometry(
+                    wall,
+                    &kin.x[i],
+                    &kin.v[i],
+                    &kin.w[i],
+                    kin.radius[i],
+                    kin.mass[i],
+                ) {
+                    None => {
+                        shears[k] = V3::zeros();
+                        if R::HISTORY && !rolls.is_empty() {
+                            rolls[k] = V3::zeros();
                         }
                     }
-                    ft.add(i, fi, ti);
+                    Some((c, arm)) => {
+                        let pm = mats.pair(kin.material[i] as usize, wall.material as usize);
+                        rotate_into_plane(&mut shears[k], &c.n);
+                        let mut scratch = V3::zeros();
+                        let rl = if R::HISTORY && !rolls.is_empty() {
+                            &mut rolls[k]
+                        } else {
+                            &mut scratch
+                        };
+                        let pf = pair_force(law, roll, pm, &c, arm, 0.0, &mut shears[k], rl, dt);
+                        f += pf.f;
+                        t += pf.t_i;
+                    }
                 }
-            });
+            }
+        }
+        ft.set(i, f, t);
+    };
+    // 2. the pairs of slab s (their springs `sh`, `rl`)
+    let slab = |kin: &Kinematics, s: usize, sh: &mut [V3], rl: &mut [V3]| {
+        let (a, b) = (slabs[s] as usize, slabs[s + 1] as usize);
+        let base = first[a] as usize;
+        let mut scratch = V3::zeros();
+        for i in a..b {
+            let mut fi = V3::zeros();
+            let mut ti = V3::zeros();
+            for k in first[i] as usize..first[i + 1] as usize {
+                let kk = k - base;
+                let j = pairs[k][1] as usize;
+                match pair_geometry(kin, dom, i, j) {
+                    None => {
+                        // apart: the contact and its history end (written only if set)
+                        if sh[kk] != V3::zeros() {
+                            sh[kk] = V3::zeros();
+                        }
+                        if R::HISTORY && rl[kk] != V3::zeros() {
+                            rl[kk] = V3::zeros();
+                        }
+                    }
+                    Some((c, arm_i, arm_j)) => {
+                        let pm = mats.pair(kin.material[i] as usize, kin.material[j] as usize);
+                        // rotate the shear spring into the current tangent plane
+                        rotate_into_plane(&mut sh[kk], &c.n);
+                        let r = if R::HISTORY {
+                            &mut rl[kk]
+                        } else {
+                            &mut scratch
+                        };
+                        let pf = pair_force(law, roll, pm, &c, arm_i, arm_j, &mut sh[kk], r, dt);
+                        fi += pf.f;
+                        ti += pf.t_i;
+                        ft.add(j, -pf.f, pf.t_j);
+                    }
+                }
+            }
+            ft.add(i, fi, ti);
+        }
+    };
+
+    // 3. the kicks and drift of particles lo..hi (after every force is complete)
+    let (kicks, drift, lim2) = match after {
+        After::Nothing => (0, false, 0.0),
+        After::HalfKick => (1, false, 0.0),
+        After::KickDrift { lim2 } => (2, true, lim2),
+    };
+    let have_x0 = x0.len() == n;
+    let zero = V3::zeros();
+    let verlet = |lo: usize, hi: usize| -> bool {
+        // Safety: steps 1 and 2 (the only readers of x, v, w and writers of f, t) are closed by
+        // a barrier, and the chunk lo..hi is claimed by this thread alone.
+        let (x, v, w) = unsafe {
+            (
+                xs.chunk_mut(lo, hi),
+                vs.chunk_mut(lo, hi),
+                ws.chunk_mut(lo, hi),
+            )
+        };
+        let (f, t) = unsafe { ft.all() };
+        let h = 0.5 * dt;
+        let mut far = drift && !have_x0;
+        for k in 0..hi - lo {
+            let i = lo + k;
+            let r0 = if have_x0 { &x0[i] } else { &zero };
+            let d2 = verlet_one(
+                &mut x[k],
+                &mut v[k],
+                &mut w[k],
+                &f[i],
+                &t[i],
+                inv_mass[i],
+                inv_inertia[i],
+                h,
+                drag,
+                i,
+                kicks,
+                drift,
+                r0,
+            );
+            far |= drift && have_x0 && d2 > lim2;
+        }
+        far
+    };
+
+    // each colour's slabs shared out by their pair counts
+    let work_2: [Vec<u64>; 3] = std::array::from_fn(|c| {
+        let mut prefix = vec![0u64];
+        for &s in &by_colour[c] {
+            let pairs_s = first[slabs[s + 1] as usize] - first[slabs[s] as usize];
+            prefix.push(prefix.last().unwrap() + pairs_s as u64 + 1);
+        }
+        prefix
+    });
+    let barrier = SpinBarrier::new(rayon::current_num_threads());
+    let t0 = std::time::Instant::now();
+    let per_thread = rayon::broadcast(|ctx| {
+        let (me, nt) = (ctx.index(), ctx.num_threads());
+        let _poison = barrier.guard();
+        // Safety: nothing writes x, v, w until step 3, after the barriers of steps 1 and 2.
+        let kin = unsafe {
+            Kinematics {
+                x: xs.all(),
+                v: vs.all(),
+                w: ws.all(),
+                radius,
+                mass,
+                material,
+            }
+        };
+        for c in share_equal(me, nt, n_chunks) {
+            let mut chunk = chunks[c].lock().unwrap_or_else(|e| e.into_inner());
+            let (start, sh, rl) = &mut *chunk;
+            for i in *start..(*start + CHUNK).min(n) {
+                let k = (i - *start) * nw;
+                let rl_i: &mut [V3] = if rl.is_empty() {
+                    &mut []
+                } else {
+                    &mut rl[k..k + nw]
+                };
+                body_and_walls(&kin, i, &mut sh[k..k + nw], rl_i);
+            }
+        }
+        barrier.wait();
+        let t1 = t0.elapsed();
+        for colour in 0..3 {
+            if by_colour[colour].is_empty() {
+                continue; // the third colour exists only for an odd number of wrapping slabs
+            }
+            for k in share(me, nt, &work_2[colour]) {
+                let s = by_colour[colour][k];
+                let mut job = jobs[s].lock().unwrap_or_else(|e| e.into_inner());
+                let (sh, rl) = &mut *job;
+                slab(&kin, s, sh, rl);
+            }
+            barrier.wait();
+        }
+        let t2 = t0.elapsed();
+        let mut moved = false;
+        for c in share_equal(me, nt, if kicks > 0 { n_chunks } else { 0 }) {
+            moved |= verlet(c * CHUNK, ((c + 1) * CHUNK).min(n));
+        }
+        (t1, t2, moved)
+    });
+    let t3 = t0.elapsed();
+    let (t1, t2, _) = per_thread[0];
+    ForceTimes {
+        body_walls: t1,
+        contacts: t2 - t1,
+        integration: t3 - t2,
+        moved: per_thread.iter().any(|r| r.2),
+    }
+}
+
+/// An array the team's steps share: read by every thread in one step, written chunk by chunk
+/// in a later one (a barrier between). Holds the exclusive borrow for the whole evaluation.
+struct Shared<'a, T>(*mut T, usize, std::marker::PhantomData<&'a mut [T]>);
+// Safety: see `all` and `chunk_mut`.
+unsafe impl<T: Send> Send for Shared<'_, T> {}
+unsafe impl<T: Send + Sync> Sync for Shared<'_, T> {}
+
+impl<'a, T> Shared<'a, T> {
+    fn new(v: &'a mut [T]) -> Self {
+        Shared(v.as_mut_ptr(), v.len(), std::marker::PhantomData)
+    }
+
+    /// The whole array. Safety: no thread writes it while the slice is in use.
+    unsafe fn all(&self) -> &[T] {
+        unsafe { std::slice::from_raw_parts(self.0, self.1) }
+    }
+
+    /// Elements lo..hi. Safety: no other thread reads or writes them while the slice is in use.
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn chunk_mut(&self, lo: usize, hi: usize) -> &mut [T] {
+        assert!(lo <= hi && hi <= self.1);
+        unsafe { std::slice::from_raw_parts_mut(self.0.add(lo), hi - lo) }
     }
 }
 
@@ -592,6 +881,28 @@ unsafe impl Send for ForceTorque {}
 unsafe impl Sync for ForceTorque {}
 
 impl ForceTorque {
+    /// Sets particle i's force and torque (step 1 of `all_forces`).
+    #[inline(always)]
+    fn set(&self, i: usize, f: V3, t: V3) {
+        assert!(i < self.2);
+        // Safety: i is in bounds (checked); each particle belongs to one chunk, each chunk is
+        // claimed by one thread, and the barrier after step 1 orders it before step 2's adds.
+        unsafe {
+            *self.0.add(i) = f;
+            *self.1.add(i) = t;
+        }
+    }
+
+    /// Both arrays whole. Safety: no thread writes them while the slices are in use.
+    unsafe fn all(&self) -> (&[V3], &[V3]) {
+        unsafe {
+            (
+                std::slice::from_raw_parts(self.0, self.2),
+                std::slice::from_raw_parts(self.1, self.2),
+            )
+        }
+    }
+
     #[inline(always)]
     fn add(&self, i: usize, f: V3, t: V3) {
         assert!(i < self.2);
@@ -631,72 +942,4 @@ pub fn wall_geometry(
         },
         arm,
     ))
-}
-
-/// Every particle against the walls it may touch (`near`: a bit per wall), forces added
-/// directly (one writer per particle).
-fn wall_contacts<C: ContactLaw, R: RollingLaw>(
-    p: &mut Particles,
-    near: &[u32],
-    walls: &[Wall],
-    mats: &MaterialTable,
-    law: &C,
-    roll: &R,
-    dt: f64,
-) {
-    let nw = walls.len();
-    let x = &p.x;
-    let v = &p.v;
-    let w = &p.w;
-    let rad = &p.radius;
-    let mass = &p.mass;
-    let mat = &p.material;
-    let one = |i: usize, f: &mut V3, t: &mut V3, shears: &mut [V3], rolls: &mut [V3]| {
-        let mask = near[i];
-        if mask == 0 {
-            return;
-        }
-        for (k, wall) in walls.iter().enumerate() {
-            if k < 32 && mask & (1 << k) == 0 {
-                continue;
-            }
-            match wall_geometry(wall, &x[i], &v[i], &w[i], rad[i], mass[i]) {
-                None => {
-                    shears[k] = V3::zeros();
-                    if R::HISTORY {
-                        rolls[k] = V3::zeros();
-                    }
-                }
-                Some((c, arm)) => {
-                    let pm = mats.pair(mat[i] as usize, wall.material as usize);
-                    rotate_into_plane(&mut shears[k], &c.n);
-                    let mut scratch = V3::zeros();
-                    let rl = if R::HISTORY {
-                        &mut rolls[k]
-                    } else {
-                        &mut scratch
-                    };
-                    let pf = pair_force(law, roll, pm, &c, arm, 0.0, &mut shears[k], rl, dt);
-                    *f += pf.f;
-                    *t += pf.t_i;
-                }
-            }
-        }
-    };
-    if R::HISTORY && p.wall_roll_on {
-        (&mut p.f, &mut p.t)
-            .into_par_iter()
-            .zip(p.wall_shear.par_chunks_mut(nw))
-            .zip(p.wall_roll.par_chunks_mut(nw))
-            .enumerate()
-            .with_min_len(CHUNK)
-            .for_each(|(i, (((f, t), shears), rolls))| one(i, f, t, shears, rolls));
-    } else {
-        (&mut p.f, &mut p.t)
-            .into_par_iter()
-            .zip(p.wall_shear.par_chunks_mut(nw))
-            .enumerate()
-            .with_min_len(CHUNK)
-            .for_each(|(i, ((f, t), shears))| one(i, f, t, shears, &mut []));
-    }
 }
