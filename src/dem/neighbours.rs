@@ -190,23 +190,97 @@ impl Grid {
     }
 }
 
-/// The 13 forward cell offsets of a half stencil (plus the own cell, handled apart), along the
-/// (fastest, middle, slowest) axes of the cell order: none reaches beyond the next slab.
-const HALF_STENCIL: [[i32; 3]; 13] = [
-    [1, 0, 0],
-    [-1, 1, 0],
-    [0, 1, 0],
-    [1, 1, 0],
-    [-1, -1, 1],
-    [0, -1, 1],
-    [1, -1, 1],
-    [-1, 0, 1],
-    [0, 0, 1],
-    [1, 0, 1],
-    [-1, 1, 1],
-    [0, 1, 1],
-    [1, 1, 1],
-];
+/// The particles of cell `lc`'s forward half stencil (the 13 cells after it: +1 along the
+/// fastest axis; the next row's three; the next layer's nine), as runs of contiguous particle
+/// indices: the cells of one row are consecutive in the cell order, so a row's up to three
+/// cells are one run (two where a periodic axis wraps). Returns the end of the first run,
+/// which starts inside the own cell (pairs j > i of the own cell and its forward neighbour);
+/// the other runs go to `runs`. No cell appears twice (periodic axes have at least 3 cells).
+fn forward_runs(
+    grid: &Grid,
+    dom: &Domain,
+    lc: usize,
+    cell_start: &[u32],
+    runs: &mut Vec<(u32, u32)>,
+) -> usize {
+    let [fa, fb, fz] = grid.ax;
+    let (na, nb, nz) = (grid.dims[fa], grid.dims[fb], grid.dims[fz]);
+    let (pa, pb, pz) = (dom.periodic[fa], dom.periodic[fb], dom.periodic[fz]);
+    let a = lc % na;
+    let b = (lc / na) % nb;
+    let z = lc / (na * nb);
+    let row = |b: usize, z: usize| (b + nb * z) * na;
+    runs.clear();
+    // the cells lo..hi (clamped, or wrapped along a periodic fastest axis) of a row, as runs
+    let push_row = |runs: &mut Vec<(u32, u32)>, base: usize, lo: isize, hi: isize| {
+        let mut add = |c0: usize, c1: usize| {
+            let (s0, s1) = (cell_start[base + c0], cell_start[base + c1]);
+            if s1 > s0 {
+                runs.push((s0, s1));
+            }
+        };
+        if pa {
+            if lo < 0 {
+                add(na - 1, na);
+                add(0, hi as usize);
+            } else if hi > na as isize {
+                add(lo as usize, na);
+                add(0, hi as usize - na);
+            } else {
+                add(lo as usize, hi as usize);
+            }
+        } else {
+            add(lo.max(0) as usize, hi.min(na as isize) as usize);
+        }
+    };
+    // own row: the own cell (j > i, by the caller) and the next one
+    let own_end;
+    if a + 1 < na {
+        own_end = cell_start[lc + 2] as usize;
+    } else {
+        own_end = cell_start[lc + 1] as usize;
+        if pa {
+            push_row(runs, row(b, z), 0, 1);
+        }
+    }
+    let a = a as isize;
+    // the next row of this layer
+    if b + 1 < nb {
+        push_row(runs, row(b + 1, z), a - 1, a + 2);
+    } else if pb {
+        push_row(runs, row(0, z), a - 1, a + 2);
+    }
+    // the three rows around b in the next layer
+    let z1 = if z + 1 < nz {
+        Some(z + 1)
+    } else if pz {
+        Some(0)
+    } else {
+        None
+    };
+    if let Some(z1) = z1 {
+        for db in [-1isize, 0, 1] {
+            let bb = b as isize + db;
+            let bb = if bb < 0 {
+                if pb {
+                    nb - 1
+                } else {
+                    continue;
+                }
+            } else if bb as usize >= nb {
+                if pb {
+                    0
+                } else {
+                    continue;
+                }
+            } else {
+                bb as usize
+            };
+            push_row(runs, row(bb, z1), a - 1, a + 2);
+        }
+    }
+    own_end
+}
 
 impl NeighbourList {
     pub fn new(skin: f64, roll_on: bool) -> Self {
@@ -384,56 +458,48 @@ impl NeighbourList {
         p.permute(&order);
         let removed = n_old - n_new;
 
-        // pair search over the own cell and the forward half stencil
+        // pair search over the own cell and the forward half stencil, cell by cell: the
+        // stencil's cells merged into runs of contiguous particles (see `forward_runs`)
         let x = &p.x;
         let rad = &p.radius;
         let skin = self.skin;
-        let chunk = 2048usize;
-        let per_chunk: Vec<(Vec<u32>, Vec<[u32; 2]>)> = (0..n_new.div_ceil(chunk))
+        let cells_per_chunk = (2048 * n_cells).div_ceil(n_new.max(1)).max(1);
+        let per_chunk: Vec<(Vec<u32>, Vec<[u32; 2]>)> = (0..n_cells.div_ceil(cells_per_chunk))
             .into_par_iter()
             .map(|ch| {
-                let lo = ch * chunk;
-                let hi = (lo + chunk).min(n_new);
-                let mut counts = Vec::with_capacity(hi - lo);
-                let mut prs = Vec::new();
-                for i in lo..hi {
-                    let before = prs.len();
-                    let ci = grid.cell_of(&x[i]);
-                    let own = grid.linear(ci);
-                    let test = |j: usize, prs: &mut Vec<[u32; 2]>| {
-                        let d = dom.delta(&x[i], &x[j]);
-                        let rc = rad[i] + rad[j] + skin;
-                        if d.norm_squared() < rc * rc {
-                            prs.push([i as u32, j as u32]);
-                        }
-                    };
-                    for j in (i + 1)..cell_start[own + 1] as usize {
-                        test(j, &mut prs);
+                let c_lo = ch * cells_per_chunk;
+                let c_hi = (c_lo + cells_per_chunk).min(n_cells);
+                let n_here = (cell_start[c_hi] - cell_start[c_lo]) as usize;
+                let mut counts = Vec::with_capacity(n_here);
+                let mut prs = Vec::with_capacity(n_here * 8);
+                let mut runs = Vec::with_capacity(16);
+                for lc in c_lo..c_hi {
+                    let (a, b) = (cell_start[lc] as usize, cell_start[lc + 1] as usize);
+                    if a == b {
+                        continue;
                     }
-                    'stencil: for off in HALF_STENCIL.iter() {
-                        let mut c = [0usize; 3];
-                        for (m, &k) in grid.ax.iter().enumerate() {
-                            let v = ci[k] as i64 + off[m] as i64;
-                            let d = dims[k] as i64;
-                            if v < 0 || v >= d {
-                                if dom.periodic[k] {
-                                    c[k] = v.rem_euclid(d) as usize;
-                                } else {
-                                    continue 'stencil;
-                                }
-                            } else {
-                                c[k] = v as usize;
+                    let own_end = forward_runs(&grid, dom, lc, &cell_start, &mut runs);
+                    for i in a..b {
+                        let before = prs.len();
+                        let xi = x[i];
+                        let ri = rad[i] + skin;
+                        let mut test = |j: usize| {
+                            let d = dom.delta(&xi, &x[j]);
+                            let rc = ri + rad[j];
+                            if d.norm_squared() < rc * rc {
+                                prs.push([i as u32, j as u32]);
+                            }
+                        };
+                        for j in i + 1..own_end {
+                            test(j);
+                        }
+                        for &(lo, hi) in &runs {
+                            for j in lo as usize..hi as usize {
+                                test(j);
                             }
                         }
-                        let lc = grid.linear(c);
-                        if lc == own {
-                            continue;
-                        }
-                        for j in cell_start[lc] as usize..cell_start[lc + 1] as usize {
-                            test(j, &mut prs);
-                        }
+                        counts.push((prs.len() - before) as u32);
                     }
-                    counts.push((prs.len() - before) as u32);
                 }
                 (counts, prs)
             })
@@ -486,5 +552,75 @@ impl NeighbourList {
         self.x0 = p.x.clone();
         self.builds += 1;
         Ok(removed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::rng::Rng;
+
+    /// The list holds exactly the pairs closer than r_i + r_j + skin (minimum image along
+    /// periodic axes), each once: brute force over all pairs, polydisperse spheres, on a closed
+    /// box, a box periodic along x only, and a fully periodic box with 3 cells along one axis.
+    #[test]
+    fn list_equals_brute_force_pairs() {
+        let cases: [(V3, [bool; 3]); 3] = [
+            (V3::new(0.012, 0.009, 0.007), [false; 3]),
+            (V3::new(0.012, 0.009, 0.007), [true, false, false]),
+            (V3::new(0.012, 0.0045, 0.009), [true, true, true]),
+        ];
+        for (k, (len, periodic)) in cases.iter().enumerate() {
+            let dom = Domain::new(V3::zeros(), *len, *periodic);
+            let mut p = Particles::default();
+            let mut rng = Rng::new(3 + k as u64);
+            for _ in 0..1500 {
+                let x = V3::new(
+                    rng.uniform() * len[0],
+                    rng.uniform() * len[1],
+                    rng.uniform() * len[2],
+                );
+                p.push(x, V3::zeros(), 0.0002 + 0.0003 * rng.uniform(), 2500.0, 0);
+            }
+            let mut nbr = NeighbourList::new(0.0002, false);
+            nbr.build(&mut p, &dom).unwrap();
+            let mut listed: Vec<(u32, u32)> = nbr
+                .pairs
+                .iter()
+                .map(|&[i, j]| (i.min(j), i.max(j)))
+                .collect();
+            listed.sort_unstable();
+            let n_listed = listed.len();
+            listed.dedup();
+            assert_eq!(listed.len(), n_listed, "case {k}: a pair listed twice");
+            let mut brute = Vec::new();
+            for i in 0..p.len() {
+                for j in i + 1..p.len() {
+                    let rc = p.radius[i] + p.radius[j] + nbr.skin;
+                    if dom.delta(&p.x[i], &p.x[j]).norm() < rc * (1.0 - 1e-12) {
+                        brute.push((i as u32, j as u32));
+                    }
+                }
+            }
+            // pairs within round-off of the cut-off may go either way; none else may differ
+            let listed_set: std::collections::HashSet<_> = listed.iter().copied().collect();
+            let missing = brute.iter().filter(|pr| !listed_set.contains(pr)).count();
+            let brute_loose: std::collections::HashSet<_> = (0..p.len())
+                .flat_map(|i| (i + 1..p.len()).map(move |j| (i, j)))
+                .filter(|&(i, j)| {
+                    let rc = p.radius[i] + p.radius[j] + nbr.skin;
+                    dom.delta(&p.x[i], &p.x[j]).norm() < rc * (1.0 + 1e-12)
+                })
+                .map(|(i, j)| (i as u32, j as u32))
+                .collect();
+            let extra = listed.iter().filter(|pr| !brute_loose.contains(pr)).count();
+            assert!(brute.len() > 1500, "case {k}: only {} pairs", brute.len());
+            assert_eq!(
+                (missing, extra),
+                (0, 0),
+                "case {k}: {} brute-force pairs",
+                brute.len()
+            );
+        }
     }
 }
