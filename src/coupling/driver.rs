@@ -68,6 +68,7 @@ fn drive(
         "coupled: {} OpenFOAM rank(s), {} cells, model {:?}, {} fluid / {} DEM steps per coupling step",
         hs.n_of_ranks, n_cells, hs.model, hs.fluid_steps_per_coupling, hs.dem_steps_per_coupling
     );
+    report_binding();
     check_gravity(
         &file,
         &hs.gravity,
@@ -374,4 +375,54 @@ fn check_gravity(file: &str, of_g: &[f64; 3], dem_g: &V3, hydrostatic: bool) -> 
         );
     }
     Ok(())
+}
+
+/// Says how many CPUs the DEM may use: OpenMPI binds each process of a job of 2 processes or
+/// fewer to one core by default, and the DEM's pool then has one thread.
+fn report_binding() {
+    let allowed = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if let Some(online) = online_cpus() {
+        if allowed < online {
+            eprintln!(
+                "coupled: this process may use {allowed} of the machine's {online} CPUs (bound by mpirun): the DEM's threads share them"
+            );
+        }
+    }
+}
+
+/// The number of online CPUs, from /sys/devices/system/cpu/online ("0-3,6").
+fn online_cpus() -> Option<usize> {
+    let s = std::fs::read_to_string("/sys/devices/system/cpu/online").ok()?;
+    count_cpu_list(s.trim())
+}
+
+/// CPUs in a kernel CPU list such as "0-3,6".
+fn count_cpu_list(s: &str) -> Option<usize> {
+    let mut n = 0;
+    for part in s.split(',').filter(|p| !p.is_empty()) {
+        n += match part.split_once('-') {
+            Some((a, b)) => {
+                b.parse::<usize>()
+                    .ok()?
+                    .checked_sub(a.parse::<usize>().ok()?)?
+                    + 1
+            }
+            None => {
+                part.parse::<usize>().ok()?;
+                1
+            }
+        };
+    }
+    Some(n)
+}
+
+#[cfg(test)]
+mod cpu_list_tests {
+    #[test]
+    fn kernel_cpu_lists_count() {
+        assert_eq!(super::count_cpu_list("0-1"), Some(2));
+        assert_eq!(super::count_cpu_list("0-3,6,8-9"), Some(7));
+        assert_eq!(super::count_cpu_list("0"), Some(1));
+        assert_eq!(super::count_cpu_list("x"), None);
+    }
 }

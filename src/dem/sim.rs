@@ -124,15 +124,15 @@ impl Simulation {
             wall_roll_on: rolling.has_history(),
             ..Default::default()
         };
-        let pool = match cfg.threads {
-            Some(n) => Some(Arc::new(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(n)
-                    .build()
-                    .context("cannot start the worker threads")?,
-            )),
-            None => None,
-        };
+        // Always an own pool (default size: rayon's, i.e. the CPUs this process may use), so the
+        // time loop runs on one of its workers: a loop on a thread outside the pool would sleep
+        // and be woken at every parallel step, and so would the workers between them.
+        let pool = Some(Arc::new(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(cfg.threads.unwrap_or(0))
+                .build()
+                .context("cannot start the worker threads")?,
+        ));
         let mut sim = Simulation {
             dt: cfg.dt,
             end_time: cfg.end_time,

@@ -20,8 +20,9 @@ pub struct SpinBarrier {
     poisoned: AtomicBool,
 }
 
-/// Spins before each wait starts yielding the core (a phase's imbalance is far shorter).
-const SPINS_BEFORE_YIELD: u32 = 1 << 14;
+/// Spins (about 30 us here) before a wait starts yielding the core: longer than a phase's usual
+/// imbalance, short enough that threads sharing one core (a bound process) hand it over soon.
+const SPINS_BEFORE_YIELD: u32 = 1 << 9;
 
 impl SpinBarrier {
     pub fn new(n: usize) -> SpinBarrier {
