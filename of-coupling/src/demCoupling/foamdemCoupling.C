@@ -27,9 +27,23 @@ using namespace Foam;
 
 namespace
 {
-    // Receive without spinning: MPI_Recv busy-polls a core for the whole wait, which here is
-    // the DEM's coupling interval, and on a machine shared with the DEM's threads that core is
-    // taken from them. Test, then sleep briefly: at most ~50 us of added latency per exchange.
+    // Wait without spinning: MPI_Recv and MPI_Send busy-poll a core for the whole wait, which
+    // here is the DEM's coupling interval (the DEM advances while OpenFOAM solves; a large
+    // send completes only when the DEM, done advancing, posts its receive), and on a machine
+    // shared with the DEM's threads that core is taken from them. Test, then sleep briefly:
+    // at most ~50 us of added latency per exchange.
+    void politeWait(MPI_Request* rq, MPI_Status* st)
+    {
+        int done = 0;
+        const timespec nap{0, 50000};
+        for (;;)
+        {
+            MPI_Test(rq, &done, st);
+            if (done) return;
+            nanosleep(&nap, nullptr);
+        }
+    }
+
     void politeRecv
     (
         void* buf, int count, MPI_Datatype type, int src, int tag, MPI_Comm comm,
@@ -38,14 +52,17 @@ namespace
     {
         MPI_Request rq;
         MPI_Irecv(buf, count, type, src, tag, comm, &rq);
-        int done = 0;
-        const timespec nap{0, 50000};
-        for (;;)
-        {
-            MPI_Test(&rq, &done, st);
-            if (done) return;
-            nanosleep(&nap, nullptr);
-        }
+        politeWait(&rq, st);
+    }
+
+    void politeSend
+    (
+        const void* buf, int count, MPI_Datatype type, int dst, int tag, MPI_Comm comm
+    )
+    {
+        MPI_Request rq;
+        MPI_Isend(buf, count, type, dst, tag, comm, &rq);
+        politeWait(&rq, MPI_STATUS_IGNORE);
     }
 }
 
@@ -295,7 +312,7 @@ void Foam::functionObjects::foamdemCoupling::exchange()
     const double wall = MPI_Wtime() - tLastExchange_;
     const double header[foamdem::stepHeaderLen] =
         { foamdem::cmdExchange, double(nExchanges_), time_.value(), wall };
-    MPI_Send(header, foamdem::stepHeaderLen, MPI_DOUBLE, 0, foamdem::tagStepHeader, inter_);
+    politeSend(header, foamdem::stepHeaderLen, MPI_DOUBLE, 0, foamdem::tagStepHeader, inter_);
 
     // Fluid fields, kinematic (p/rho) as the incompressible solvers hold them.
     const volVectorField& U = mesh_.lookupObject<volVectorField>("U");
@@ -323,7 +340,7 @@ void Foam::functionObjects::foamdemCoupling::exchange()
         }
         c[9] = nu[i];
     }
-    MPI_Send(b, int(fluidBuf_.size()), MPI_DOUBLE, 0, foamdem::tagFluidFields, inter_);
+    politeSend(b, int(fluidBuf_.size()), MPI_DOUBLE, 0, foamdem::tagFluidFields, inter_);
 
     MPI_Status st;
     politeRecv(couplingBuf_.data(), int(couplingBuf_.size()), MPI_DOUBLE, 0,
