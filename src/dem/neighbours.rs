@@ -307,13 +307,19 @@ impl NeighbourList {
     /// Rebuilds the list; returns the number of particles removed for leaving the domain.
     pub fn build(&mut self, p: &mut Particles, dom: &Domain) -> Result<usize> {
         let n_old = p.len();
-        // removal of particles outside, wrapping of periodic coordinates
+        // removal of particles outside, wrapping of periodic coordinates; the bounds of the
+        // particles kept
         let mut keep = vec![true; n_old];
+        let (mut x_lo, mut x_hi) = (V3::repeat(f64::INFINITY), V3::repeat(f64::NEG_INFINITY));
+        let mut any_kept = false;
         for i in 0..n_old {
             if dom.outside(&p.x[i]) || !p.x[i].iter().all(|c| c.is_finite()) {
                 keep[i] = false;
             } else {
                 dom.wrap(&mut p.x[i]);
+                x_lo = x_lo.inf(&p.x[i]);
+                x_hi = x_hi.sup(&p.x[i]);
+                any_kept = true;
             }
         }
         // grid: cells at least as large as the longest cut-off
@@ -350,17 +356,8 @@ impl NeighbourList {
             dims,
             ax: [0, 1, 2],
         };
-        let (mut lo, mut hi) = ([usize::MAX; 3], [0usize; 3]);
-        for i in 0..n_old {
-            if keep[i] {
-                let c = grid.cell_of(&p.x[i]);
-                for k in 0..3 {
-                    lo[k] = lo[k].min(c[k]);
-                    hi[k] = hi[k].max(c[k]);
-                }
-            }
-        }
-        let span = |k: usize| if hi[k] >= lo[k] { hi[k] - lo[k] + 1 } else { 0 };
+        let (lo, hi) = (grid.cell_of(&x_lo), grid.cell_of(&x_hi));
+        let span = |k: usize| if any_kept { hi[k] - lo[k] + 1 } else { 0 };
         let slow = (0..3).rev().max_by_key(|&k| span(k)).unwrap_or(2);
         let rest: Vec<usize> = (0..3).filter(|&k| k != slow).collect();
         grid.ax = [rest[0], rest[1], slow];
@@ -369,16 +366,9 @@ impl NeighbourList {
         // the particles only (no empty slabs at the ends); their count is rounded down to a
         // multiple of 4 (wider cells, still at least one cut-off: the same pairs).
         let mut extent = len[slow];
-        if !dom.periodic[slow] && hi[slow] >= lo[slow] {
-            let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
-            for i in 0..n_old {
-                if keep[i] {
-                    a = a.min(p.x[i][slow]);
-                    b = b.max(p.x[i][slow]);
-                }
-            }
-            grid.origin[slow] = a;
-            extent = b - a;
+        if !dom.periodic[slow] && any_kept {
+            grid.origin[slow] = x_lo[slow];
+            extent = x_hi[slow] - x_lo[slow];
             dims[slow] = ((extent / cut).floor() as usize).clamp(1, 1 << 10);
         }
         if dims[slow] >= 8 {

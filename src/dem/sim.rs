@@ -47,6 +47,33 @@ impl RollingModel {
     }
 }
 
+/// Runs `body` with `c` and `r` bound to the configured contact and rolling laws (by
+/// reference): the one place the models are matched, outside the hot loops.
+macro_rules! with_models {
+    ($contact:expr, $rolling:expr, |$c:ident, $r:ident| $body:expr) => {
+        match $contact {
+            ContactModel::HertzMindlin(law) => with_models!(@roll law, $rolling, $c, $r, $body),
+            ContactModel::Hooke(law) => with_models!(@roll law, $rolling, $c, $r, $body),
+        }
+    };
+    (@roll $law:ident, $rolling:expr, $c:ident, $r:ident, $body:expr) => {
+        match $rolling {
+            RollingModel::None => {
+                let ($c, $r) = (&$law, &NoRolling);
+                $body
+            }
+            RollingModel::Cdt(roll) => {
+                let ($c, $r) = (&$law, &roll);
+                $body
+            }
+            RollingModel::Epsd(roll) => {
+                let ($c, $r) = (&$law, &roll);
+                $body
+            }
+        }
+    };
+}
+
 /// Chunk of pairs/particles per rayon task: large enough to amortise scheduling.
 const CHUNK: usize = 1024;
 
@@ -194,42 +221,16 @@ impl Simulation {
     /// (after a restart or a change of state from outside).
     pub fn refresh_forces(&mut self) -> Result<()> {
         self.neighbours(true)?;
-        match (self.contact, self.rolling) {
-            (ContactModel::HertzMindlin(c), RollingModel::None) => {
-                _ = self.forces(&c, &NoRolling, After::Nothing)
-            }
-            (ContactModel::HertzMindlin(c), RollingModel::Cdt(r)) => {
-                _ = self.forces(&c, &r, After::Nothing)
-            }
-            (ContactModel::HertzMindlin(c), RollingModel::Epsd(r)) => {
-                _ = self.forces(&c, &r, After::Nothing)
-            }
-            (ContactModel::Hooke(c), RollingModel::None) => {
-                _ = self.forces(&c, &NoRolling, After::Nothing)
-            }
-            (ContactModel::Hooke(c), RollingModel::Cdt(r)) => {
-                _ = self.forces(&c, &r, After::Nothing)
-            }
-            (ContactModel::Hooke(c), RollingModel::Epsd(r)) => {
-                _ = self.forces(&c, &r, After::Nothing)
-            }
-        }
+        with_models!(self.contact, self.rolling, |c, r| {
+            _ = self.forces(c, r, After::Nothing)
+        });
         Ok(())
     }
 
     /// Advances `n` steps. The models are matched here, once; the loop below is monomorphic.
     pub fn advance(&mut self, n: u64) -> Result<()> {
         let (c, r) = (self.contact, self.rolling);
-        self.in_pool(|s| match (c, r) {
-            (ContactModel::HertzMindlin(c), RollingModel::None) => {
-                s.advance_with(&c, &NoRolling, n)
-            }
-            (ContactModel::HertzMindlin(c), RollingModel::Cdt(r)) => s.advance_with(&c, &r, n),
-            (ContactModel::HertzMindlin(c), RollingModel::Epsd(r)) => s.advance_with(&c, &r, n),
-            (ContactModel::Hooke(c), RollingModel::None) => s.advance_with(&c, &NoRolling, n),
-            (ContactModel::Hooke(c), RollingModel::Cdt(r)) => s.advance_with(&c, &r, n),
-            (ContactModel::Hooke(c), RollingModel::Epsd(r)) => s.advance_with(&c, &r, n),
-        })
+        self.in_pool(|s| with_models!(c, r, |c, r| s.advance_with(c, r, n)))
     }
 
     fn advance_with<C: ContactLaw, R: RollingLaw>(
@@ -560,8 +561,8 @@ struct ForceTimes {
     moved: bool,
 }
 
-/// All forces and torques, by the threads of the pool as one team (`team.rs`), in two named
-/// steps separated by barriers:
+/// All forces and torques, by the threads of the pool as one team (`team.rs`), in named steps
+/// separated by barriers:
 /// 1. body and walls, one writer per particle: f = m g (+ the external force) + the contacts
 ///    with the walls it may touch, t = their torques (chunks of particles shared out);
 /// 2. every listed pair, slab by slab, its springs updated and its force added to both members
