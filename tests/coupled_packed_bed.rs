@@ -16,7 +16,12 @@
 //! - the plateau (mean dp above 1.3 U_mf) within 3% of (W - buoyancy)/A;
 //! - U_mf measured (the packed-bed line dp = k U meeting the plateau) within 10% of the
 //!   Ergun-balance value of the packed bed;
-//! - serial and 2 ranks: k and the plateau within 2% of each other.
+//! - serial and 2 ranks: k and the plateau within 2% of each other;
+//! - the inlet (superficialVelocityInlet, the bed resting on it) lets in exactly the ramp's
+//!   superficial velocity: -sum(alphaPhi)/A against the table within 1e-9 relative;
+//! - momentum of the particles above 1.3 U_mf, time-averaged: the fluid force plus the support
+//!   of the floor and tube (post/dem_monitor.csv, the wall loads) equals their weight within 1%,
+//!   and the floor carries less than 3% of it (the bed is fluidised, not resting).
 
 mod ofside;
 use ofside::*;
@@ -45,9 +50,13 @@ fn ergun(u: f64, eps: f64, l: f64) -> f64 {
         + 1.75 * RHO_F * u * u * (1.0 - eps) / (D * eps.powi(3)))
 }
 
-/// One sample per fluid step: superficial velocity, pressure drop, voidage, bed height.
+/// One sample per fluid step: superficial velocity, pressure drop, voidage, bed height, and
+/// the vertical forces on the particles over their weight: by the fluid, by the floor.
 struct Sample {
     u: f64,
+    fluid: f64,
+    floor: f64,
+    tube: f64,
     dp: f64,
     eps: f64,
     l: f64,
@@ -72,6 +81,9 @@ fn read_run(case: &Path) -> Run {
     let outlet =
         std::fs::read_to_string(case.join("postProcessing/outletValues/0/surfaceFieldValue.dat"))
             .expect("outlet values");
+    let flux =
+        std::fs::read_to_string(case.join("postProcessing/inletFlux/0/surfaceFieldValue.dat"))
+            .expect("inlet flux");
     let monitor =
         std::fs::read_to_string(case.join("post/dem_monitor.csv")).expect("post/dem_monitor.csv");
     let area: f64 = inlet
@@ -90,25 +102,53 @@ fn read_run(case: &Path) -> Run {
         .filter(|l| !l.starts_with('#'))
         .map(numbers)
         .collect();
-    // row k of the monitor: the particles at fluid time k * couplingTime (row 0 at t = 0)
-    let mean_z: Vec<f64> = monitor
+    let q: Vec<Vec<f64>> = flux
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(numbers)
+        .collect();
+    // row k of the monitor: the particles at fluid time k * couplingTime (row 0 at t = 0);
+    // the wall loads are the force of the particles on the wall, minus that on the particles
+    let head: Vec<&str> = monitor.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).expect(name);
+    let (cz, cf, cfl, ctu) = (
+        col("mean_z"),
+        col("fluid_force_z"),
+        col("floor_Fz"),
+        col("tube_Fz"),
+    );
+    let rows: Vec<Vec<f64>> = monitor
         .lines()
         .skip(1)
-        .map(|l| l.split(',').nth(7).unwrap().parse().unwrap())
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
         .collect();
+    let weight = N as f64 * vp() * RHO_P * G;
     let n = pin
         .len()
         .min(pout.len())
-        .min(mean_z.len().saturating_sub(1));
+        .min(q.len())
+        .min(rows.len().saturating_sub(1));
     let samples = (0..n)
         .map(|i| {
-            // inlet line i is at time (i + 1) couplingTime: [t, p, Ux, Uy, Uz]
-            let l = 2.0 * (mean_z[i + 1] - Z_FLOOR);
+            // inlet line i is at time (i + 1) couplingTime: [t, p]; flux line [t, sum(alphaPhi)]
+            let l = 2.0 * (rows[i + 1][cz] - Z_FLOOR);
+            let u = -q[i][1] / area;
+            let t = q[i][0];
+            let table = U_END * t.min(RAMP_END) / RAMP_END;
+            assert!(
+                (u - table).abs() <= 1e-9 * table + 1e-15,
+                "t = {t}: superficial velocity {u} m/s through the inlet, the table says {table}"
+            );
             Sample {
-                u: pin[i][4],
+                u,
+                // the fluid force of the interval after the line, the walls' of the one before:
+                // both of the interval from line i + 1 to i + 2
+                fluid: rows[i + 1][cf] / weight,
+                floor: -rows[(i + 2).min(rows.len() - 1)][cfl] / weight,
                 dp: RHO_F * (pin[i][1] - pout[i][1]),
                 eps: 1.0 - N as f64 * vp() / (area * l),
                 l,
+                tube: -rows[(i + 2).min(rows.len() - 1)][ctu] / weight,
             }
         })
         .collect();
@@ -145,6 +185,10 @@ struct Figures {
     u_mf_ergun: f64,
     eps0: f64,
     l0: f64,
+    /// above 1.3 U_mf, time-averaged, over the weight: fluid + floor + tube forces on the
+    /// particles, and the floor's part
+    support: f64,
+    floor: f64,
 }
 
 fn figures(run: &Run) -> Figures {
@@ -174,7 +218,14 @@ fn figures(run: &Run) -> Figures {
         / packed.iter().map(|x| x.u * x.u).sum::<f64>();
     let fluid: Vec<&Sample> = s.iter().filter(|x| x.u >= 1.3 * u_mf_e).collect();
     assert!(fluid.len() >= 20, "{} samples above 1.3 U_mf", fluid.len());
-    let plateau = fluid.iter().map(|x| x.dp).sum::<f64>() / fluid.len() as f64;
+    let m = fluid.len() as f64;
+    let plateau = fluid.iter().map(|x| x.dp).sum::<f64>() / m;
+    let support = fluid
+        .iter()
+        .map(|x| x.fluid + x.floor + x.tube)
+        .sum::<f64>()
+        / m;
+    let floor = fluid.iter().map(|x| x.floor).sum::<f64>() / m;
     Figures {
         points,
         k,
@@ -184,6 +235,8 @@ fn figures(run: &Run) -> Figures {
         u_mf_ergun: u_mf_e,
         eps0,
         l0,
+        support,
+        floor,
     }
 }
 
@@ -219,10 +272,7 @@ fn reduced(tag: &str) -> Case {
     );
     edit(
         &case.join("DEM/dem.json"),
-        &[
-            ("\"end_time\": 1.5,", "\"end_time\": 0.5,"),
-            ("{ \"model\": \"DiFelice\" }", "{ \"model\": \"Gidaspow\" }"),
-        ],
+        &[("\"end_time\": 1.5,", "\"end_time\": 0.5,")],
     );
     set_entry(&case.join("system/blockMeshDict"), "R", "8");
     set_entry(&case.join("system/blockMeshDict"), "nSq", "4");
@@ -291,6 +341,10 @@ fn report(tag: &str, f: &Figures) {
         100.0 * (f.plateau / f.plateau_ref - 1.0),
         f.k
     );
+    eprintln!(
+        "{tag}: above 1.3 U_mf, (fluid + floor + tube force) / weight {:.4}, floor {:.4}",
+        f.support, f.floor
+    );
 }
 
 fn check(tag: &str, f: &Figures) {
@@ -311,6 +365,16 @@ fn check(tag: &str, f: &Figures) {
         "{tag}: U_mf {} vs Ergun balance {}",
         f.u_mf,
         f.u_mf_ergun
+    );
+    assert!(
+        (f.support - 1.0).abs() < 0.01,
+        "{tag}: fluid and walls carry {} of the particles' weight on average",
+        f.support
+    );
+    assert!(
+        f.floor < 0.03,
+        "{tag}: the floor carries {} of the weight above 1.3 U_mf",
+        f.floor
     );
 }
 

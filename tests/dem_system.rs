@@ -161,6 +161,25 @@ fn settling_bed_comes_to_rest_without_loss_or_deep_overlap() {
         "not at rest: max speed {vmax} m/s could lift a particle {rise} diameters"
     );
     assert!(worst < 0.01, "overlap {worst} of a radius");
+
+    // at rest the walls carry the weight: the mean force of the particles on all walls over
+    // 0.01 s is (0, 0, -M g) within 0.1% of M g (the floor most of it, the side walls by friction)
+    sim.take_wall_loads();
+    sim.advance((0.01 / sim.dt).round() as u64).unwrap();
+    let loads = sim.take_wall_loads();
+    let total: V3 = loads.iter().sum();
+    let weight = sim.particles.mass.iter().sum::<f64>() * 9.81;
+    eprintln!(
+        "settling bed wall loads / M g: floor {:.5}, all walls ({:.2e}, {:.2e}, {:.5})",
+        loads[0][2] / weight,
+        total[0] / weight,
+        total[1] / weight,
+        total[2] / weight
+    );
+    assert!(
+        (total - V3::new(0.0, 0.0, -weight)).norm() < 1e-3 * weight,
+        "wall loads {total:?} N, weight {weight} N"
+    );
 }
 
 fn state(sim: &Simulation) -> (Vec<u64>, Vec<V3>, Vec<V3>, Vec<V3>) {

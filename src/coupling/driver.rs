@@ -125,7 +125,12 @@ fn drive(
     let post = paths.case_dir.join("post");
     std::fs::create_dir_all(&post).with_context(|| format!("{}: cannot create", post.display()))?;
     let mon_path = post.join("dem_monitor.csv");
-    let mut monitor = String::from("time,particles,mean_vx,mean_vy,mean_vz,mean_x,mean_y,mean_z,fluid_force_z,mean_slip_x,mean_slip_y,mean_slip_z,mean_eps\n");
+    // then per wall the mean force of the particles on it over the interval before the line
+    let mut monitor = String::from("time,particles,mean_vx,mean_vy,mean_vz,mean_x,mean_y,mean_z,fluid_force_z,mean_slip_x,mean_slip_y,mean_slip_z,mean_eps");
+    for w in &sim.walls {
+        monitor += &format!(",{0}_Fx,{0}_Fy,{0}_Fz", w.name);
+    }
+    monitor.push('\n');
     loop {
         let t0 = Instant::now();
         let step = link.receive(&mut fluid)?;
@@ -304,6 +309,11 @@ fn drive(
                 "{:.9e},{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}\n",
                 sim.time, p.len(), vm[0], vm[1], vm[2], xm[0], xm[1], xm[2], fz, slip[0], slip[1], slip[2], eps
             );
+            monitor.pop();
+            for f in sim.take_wall_loads() {
+                monitor += &format!(",{:.9e},{:.9e},{:.9e}", f[0], f[1], f[2]);
+            }
+            monitor.push('\n');
         }
         // DEM over the interval, fluid forces held
         let steps = hs.dem_steps_per_coupling as u64;

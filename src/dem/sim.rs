@@ -104,6 +104,10 @@ pub struct Simulation {
     pub implicit_drag: Option<(PropertyId, PropertyId)>,
     /// Per particle, a bit per wall that it may touch before the next neighbour build.
     wall_near: Vec<u32>,
+    /// Force of the particles on each wall summed over the steps since `take_wall_loads`
+    /// (what a load cell under the wall reads), and the number of steps.
+    wall_load_sum: Vec<V3>,
+    wall_load_steps: u64,
     /// Every insertion has finished (derived from the inserters, not saved).
     inserted_all: bool,
     pool: Option<Arc<rayon::ThreadPool>>,
@@ -188,6 +192,8 @@ impl Simulation {
             external_force: None,
             implicit_drag: None,
             wall_near: Vec::new(),
+            wall_load_sum: Vec::new(),
+            wall_load_steps: 0,
             inserted_all: false,
             pool,
         };
@@ -210,6 +216,17 @@ impl Simulation {
             Some(p) => p.install(|| f(self)),
             None => f(self),
         }
+    }
+
+    /// Mean force of the particles on each wall (order of `walls`) over the steps advanced
+    /// since the last call (zero before the first step), and restarts the sums.
+    pub fn take_wall_loads(&mut self) -> Vec<V3> {
+        self.wall_load_sum.resize(self.walls.len(), V3::zeros());
+        let n = self.wall_load_steps.max(1) as f64;
+        let mean = self.wall_load_sum.iter().map(|f| f / n).collect();
+        self.wall_load_sum.iter_mut().for_each(|f| *f = V3::zeros());
+        self.wall_load_steps = 0;
+        mean
     }
 
     /// Steps left to reach `end_time`.
@@ -271,6 +288,7 @@ impl Simulation {
                 After::HalfKick
             };
             moved = self.forces(law, roll, after);
+            self.wall_load_steps += 1;
         }
         Ok(())
     }
@@ -370,6 +388,12 @@ impl Simulation {
             drag: self.implicit_drag,
         };
         let t = all_forces(&mut self.nbr, &mut self.particles, &env, law, roll, after);
+        if !matches!(after, After::Nothing) {
+            self.wall_load_sum.resize(self.walls.len(), V3::zeros());
+            for (s, f) in self.wall_load_sum.iter_mut().zip(&t.wall_load) {
+                *s += f;
+            }
+        }
         self.timers.add("body+walls", t.body_walls);
         self.timers.add("contacts", t.contacts);
         self.timers.add("integration", t.integration);
@@ -559,12 +583,15 @@ struct ForceTimes {
     contacts: std::time::Duration,
     integration: std::time::Duration,
     moved: bool,
+    /// Force of the particles on each wall.
+    wall_load: Vec<V3>,
 }
 
 /// All forces and torques, by the threads of the pool as one team (`team.rs`), in named steps
 /// separated by barriers:
 /// 1. body and walls, one writer per particle: f = m g (+ the external force) + the contacts
-///    with the walls it may touch, t = their torques (chunks of particles shared out);
+///    with the walls it may touch, t = their torques (chunks of particles shared out); each
+///    thread sums the opposite of the wall contact forces per wall (the wall loads);
 /// 2. every listed pair, slab by slab, its springs updated and its force added to both members
 ///    at once (Newton's third law). Slabs of one colour are shared out: each writes only its
 ///    own particles and those of the next slab, which no other slab of that colour touches;
@@ -650,51 +677,55 @@ fn all_forces<C: ContactLaw, R: RollingLaw>(
     let (radius, mass, material) = (&p.radius, &p.mass, &p.material);
     let (inv_mass, inv_inertia) = (&p.inv_mass, &p.inv_inertia);
 
-    // 1. body and walls of particle i (wall springs `shears`, `rolls`: its own, one per wall)
-    let body_and_walls = |kin: &Kinematics, i: usize, shears: &mut [V3], rolls: &mut [V3]| {
-        let mut f = env.gravity * kin.mass[i];
-        if let Some(e) = ext {
-            f += e[i];
-        }
-        let mut t = V3::zeros();
-        let mask = if nw == 0 { 0 } else { env.near[i] };
-        if mask != 0 {
-            for (k, wall) in env.walls.iter().enumerate() {
-                if k < 32 && mask & (1 << k) == 0 {
-                    continue;
-                }
-                match wall_geometry(
-                    wall,
-                    &kin.x[i],
-                    &kin.v[i],
-                    &kin.w[i],
-                    kin.radius[i],
-                    kin.mass[i],
-                ) {
-                    None => {
-                        shears[k] = V3::zeros();
-                        if R::HISTORY && !rolls.is_empty() {
-                            rolls[k] = V3::zeros();
-                        }
+    // 1. body and walls of particle i (wall springs `shears`, `rolls`: its own, one per wall;
+    //    `load`: this thread's sum of the forces on each wall, for the wall loads)
+    let body_and_walls =
+        |kin: &Kinematics, i: usize, shears: &mut [V3], rolls: &mut [V3], load: &mut [V3]| {
+            let mut f = env.gravity * kin.mass[i];
+            if let Some(e) = ext {
+                f += e[i];
+            }
+            let mut t = V3::zeros();
+            let mask = if nw == 0 { 0 } else { env.near[i] };
+            if mask != 0 {
+                for (k, wall) in env.walls.iter().enumerate() {
+                    if k < 32 && mask & (1 << k) == 0 {
+                        continue;
                     }
-                    Some((c, arm)) => {
-                        let pm = mats.pair(kin.material[i] as usize, wall.material as usize);
-                        rotate_into_plane(&mut shears[k], &c.n);
-                        let mut scratch = V3::zeros();
-                        let rl = if R::HISTORY && !rolls.is_empty() {
-                            &mut rolls[k]
-                        } else {
-                            &mut scratch
-                        };
-                        let pf = pair_force(law, roll, pm, &c, arm, 0.0, &mut shears[k], rl, dt);
-                        f += pf.f;
-                        t += pf.t_i;
+                    match wall_geometry(
+                        wall,
+                        &kin.x[i],
+                        &kin.v[i],
+                        &kin.w[i],
+                        kin.radius[i],
+                        kin.mass[i],
+                    ) {
+                        None => {
+                            shears[k] = V3::zeros();
+                            if R::HISTORY && !rolls.is_empty() {
+                                rolls[k] = V3::zeros();
+                            }
+                        }
+                        Some((c, arm)) => {
+                            let pm = mats.pair(kin.material[i] as usize, wall.material as usize);
+                            rotate_into_plane(&mut shears[k], &c.n);
+                            let mut scratch = V3::zeros();
+                            let rl = if R::HISTORY && !rolls.is_empty() {
+                                &mut rolls[k]
+                            } else {
+                                &mut scratch
+                            };
+                            let pf =
+                                pair_force(law, roll, pm, &c, arm, 0.0, &mut shears[k], rl, dt);
+                            f += pf.f;
+                            t += pf.t_i;
+                            load[k] -= pf.f;
+                        }
                     }
                 }
             }
-        }
-        ft.set(i, f, t);
-    };
+            ft.set(i, f, t);
+        };
     // 2. the pairs of slab s (their springs `sh`, `rl`)
     let slab = |kin: &Kinematics, s: usize, sh: &mut [V3], rl: &mut [V3]| {
         let (a, b) = (slabs[s] as usize, slabs[s + 1] as usize);
@@ -805,6 +836,7 @@ fn all_forces<C: ContactLaw, R: RollingLaw>(
                 material,
             }
         };
+        let mut load = vec![V3::zeros(); nw];
         for c in share_equal(me, nt, n_chunks) {
             let mut chunk = chunks[c].lock().unwrap_or_else(|e| e.into_inner());
             let (start, sh, rl) = &mut *chunk;
@@ -815,7 +847,7 @@ fn all_forces<C: ContactLaw, R: RollingLaw>(
                 } else {
                     &mut rl[k..k + nw]
                 };
-                body_and_walls(&kin, i, &mut sh[k..k + nw], rl_i);
+                body_and_walls(&kin, i, &mut sh[k..k + nw], rl_i, &mut load);
             }
         }
         barrier.wait();
@@ -837,15 +869,22 @@ fn all_forces<C: ContactLaw, R: RollingLaw>(
         for c in share_equal(me, nt, if kicks > 0 { n_chunks } else { 0 }) {
             moved |= verlet(c * CHUNK, ((c + 1) * CHUNK).min(n));
         }
-        (t1, t2, moved)
+        (t1, t2, moved, load)
     });
     let t3 = t0.elapsed();
-    let (t1, t2, _) = per_thread[0];
+    let (t1, t2) = (per_thread[0].0, per_thread[0].1);
+    let mut wall_load = vec![V3::zeros(); nw];
+    for r in &per_thread {
+        for (s, f) in wall_load.iter_mut().zip(&r.3) {
+            *s += f;
+        }
+    }
     ForceTimes {
         body_walls: t1,
         contacts: t2 - t1,
         integration: t3 - t2,
         moved: per_thread.iter().any(|r| r.2),
+        wall_load,
     }
 }
 
