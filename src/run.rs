@@ -80,6 +80,22 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
             out_index += 1;
         }
     }
+    // post/wall_loads.csv, a line per output: the mean force of the particles on each wall
+    // since the previous line (what load cells under the walls would read)
+    let mut loads = (out_every.is_some() && !sim.walls.is_empty()).then(|| {
+        let mut head = String::from("time");
+        for w in &sim.walls {
+            head += &format!(",{0}_Fx,{0}_Fy,{0}_Fz", w.name);
+        }
+        head + "\n"
+    });
+    let loads_path = paths.case_dir.join("post").join("wall_loads.csv");
+    if loads.is_some() {
+        let dir = paths.case_dir.join("post");
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| anyhow::anyhow!("{}: cannot create: {e}", dir.display()))?;
+    }
+    sim.take_wall_loads();
     let mut prog = Progress::new(cfg.output.progress_seconds, sim.step);
     let start_step = sim.step;
     while sim.step < end_step {
@@ -97,6 +113,17 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
                 v.write(out_index, sim.time, &sim.particles, &sim.walls, bounds)?;
                 sim.timers.add("output", t0.elapsed());
                 out_index += 1;
+            }
+        }
+        if let (Some(text), Some(e)) = (loads.as_mut(), out_every) {
+            if sim.step % e == 0 {
+                *text += &format!("{:.9e}", sim.time);
+                for f in sim.take_wall_loads() {
+                    *text += &format!(",{:.9e},{:.9e},{:.9e}", f[0], f[1], f[2]);
+                }
+                text.push('\n');
+                std::fs::write(&loads_path, text.as_bytes())
+                    .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", loads_path.display()))?;
             }
         }
         if let Some(e) = rst_every {
