@@ -1,6 +1,7 @@
 //! Running a DEM case: output and restart schedule, progress, the stage-timer table.
 
 use crate::dem::sim::Simulation;
+use crate::dem::walls;
 use crate::io::config::{CasePaths, Config};
 use crate::io::progress::Progress;
 use crate::io::restart;
@@ -82,18 +83,13 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
     }
     // post/wall_loads.csv, a line per output: the mean force of the particles on each wall
     // since the previous line (what load cells under the walls would read)
-    let mut loads = (out_every.is_some() && !sim.walls.is_empty()).then(|| {
-        let mut head = String::from("time");
-        for w in &sim.walls {
-            head += &format!(",{0}_Fx,{0}_Fy,{0}_Fz", w.name);
-        }
-        head + "\n"
-    });
+    let mut loads = (out_every.is_some() && !sim.walls.is_empty())
+        .then(|| format!("time{}\n", walls::load_columns(&sim.walls)));
     let loads_path = paths.case_dir.join("post").join("wall_loads.csv");
     if loads.is_some() {
         let dir = paths.case_dir.join("post");
         std::fs::create_dir_all(&dir)
-            .map_err(|e| anyhow::anyhow!("{}: cannot create: {e}", dir.display()))?;
+            .with_context(|| format!("{}: cannot create", dir.display()))?;
     }
     sim.take_wall_loads();
     let mut prog = Progress::new(cfg.output.progress_seconds, sim.step);
@@ -117,13 +113,10 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
         }
         if let (Some(text), Some(e)) = (loads.as_mut(), out_every) {
             if sim.step % e == 0 {
-                *text += &format!("{:.9e}", sim.time);
-                for f in sim.take_wall_loads() {
-                    *text += &format!(",{:.9e},{:.9e},{:.9e}", f[0], f[1], f[2]);
-                }
-                text.push('\n');
+                let values = walls::load_values(&sim.take_wall_loads());
+                *text += &format!("{:.9e}{values}\n", sim.time);
                 std::fs::write(&loads_path, text.as_bytes())
-                    .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", loads_path.display()))?;
+                    .with_context(|| format!("{}: cannot write", loads_path.display()))?;
             }
         }
         if let Some(e) = rst_every {

@@ -22,6 +22,7 @@ use crate::coupling::link::{self, CouplingFields, DemSide, FluidFields, Link, St
 use crate::coupling::locate::Locator;
 use crate::coupling::voidage::Voidage;
 use crate::dem::particles::V3;
+use crate::dem::walls;
 use crate::io::config::{CasePaths, Config, CouplingSpec};
 use crate::io::progress::Progress;
 use crate::io::vtk::VtkWriter;
@@ -127,9 +128,7 @@ fn drive(
     let mon_path = post.join("dem_monitor.csv");
     // then per wall the mean force of the particles on it over the interval before the line
     let mut monitor = String::from("time,particles,mean_vx,mean_vy,mean_vz,mean_x,mean_y,mean_z,fluid_force_z,mean_slip_x,mean_slip_y,mean_slip_z,mean_eps");
-    for w in &sim.walls {
-        monitor += &format!(",{0}_Fx,{0}_Fy,{0}_Fz", w.name);
-    }
+    monitor += &walls::load_columns(&sim.walls);
     monitor.push('\n');
     loop {
         let t0 = Instant::now();
@@ -306,13 +305,10 @@ fn drive(
                     / n;
             let eps: f64 = pforces.eps.iter().sum::<f64>() / n;
             monitor += &format!(
-                "{:.9e},{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}\n",
+                "{:.9e},{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
                 sim.time, p.len(), vm[0], vm[1], vm[2], xm[0], xm[1], xm[2], fz, slip[0], slip[1], slip[2], eps
             );
-            monitor.pop();
-            for f in sim.take_wall_loads() {
-                monitor += &format!(",{:.9e},{:.9e},{:.9e}", f[0], f[1], f[2]);
-            }
+            monitor += &walls::load_values(&sim.take_wall_loads());
             monitor.push('\n');
         }
         // DEM over the interval, fluid forces held

@@ -125,6 +125,7 @@ impl Simulation {
     pub fn build(cfg: &Config, fresh: bool) -> Result<Simulation> {
         let materials = MaterialTable::from_config(cfg)?;
         let walls = walls::from_config(cfg, &materials);
+        let n_walls = walls.len();
         let templates = Template::all(cfg, &materials);
         let inserters = Inserter::all(cfg, &templates);
         let contact = match &cfg.contact {
@@ -151,7 +152,7 @@ impl Simulation {
         let limits = StepLimits::compute(cfg, &materials, &templates);
         let rmax = templates.iter().map(|t| t.max_radius()).fold(0.0, f64::max);
         let particles = Particles {
-            n_walls: walls.len(),
+            n_walls,
             wall_roll_on: rolling.has_history(),
             ..Default::default()
         };
@@ -192,7 +193,7 @@ impl Simulation {
             external_force: None,
             implicit_drag: None,
             wall_near: Vec::new(),
-            wall_load_sum: Vec::new(),
+            wall_load_sum: vec![V3::zeros(); n_walls],
             wall_load_steps: 0,
             inserted_all: false,
             pool,
@@ -221,7 +222,6 @@ impl Simulation {
     /// Mean force of the particles on each wall (order of `walls`) over the steps advanced
     /// since the last call (zero before the first step), and restarts the sums.
     pub fn take_wall_loads(&mut self) -> Vec<V3> {
-        self.wall_load_sum.resize(self.walls.len(), V3::zeros());
         let n = self.wall_load_steps.max(1) as f64;
         let mean = self.wall_load_sum.iter().map(|f| f / n).collect();
         self.wall_load_sum.iter_mut().for_each(|f| *f = V3::zeros());
@@ -389,7 +389,6 @@ impl Simulation {
         };
         let t = all_forces(&mut self.nbr, &mut self.particles, &env, law, roll, after);
         if !matches!(after, After::Nothing) {
-            self.wall_load_sum.resize(self.walls.len(), V3::zeros());
             for (s, f) in self.wall_load_sum.iter_mut().zip(&t.wall_load) {
                 *s += f;
             }

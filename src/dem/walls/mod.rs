@@ -72,6 +72,23 @@ impl Wall {
     }
 }
 
+/// CSV columns of the wall loads, `,<name>_Fx,<name>_Fy,<name>_Fz` per wall (after a time
+/// column), for the DEM's `post/wall_loads.csv` and the coupled `post/dem_monitor.csv`.
+pub fn load_columns(walls: &[Wall]) -> String {
+    walls
+        .iter()
+        .map(|w| format!(",{0}_Fx,{0}_Fy,{0}_Fz", w.name))
+        .collect()
+}
+
+/// The values of [`load_columns`]: the force of the particles on each wall [N].
+pub fn load_values(loads: &[V3]) -> String {
+    loads
+        .iter()
+        .map(|f| format!(",{:.9e},{:.9e},{:.9e}", f[0], f[1], f[2]))
+        .collect()
+}
+
 /// Builds the walls of a case (materials by index in `mats`).
 pub fn from_config(cfg: &Config, mats: &MaterialTable) -> Vec<Wall> {
     cfg.walls
