@@ -106,7 +106,7 @@ def gnuplot(script):
     """Runs gnuplot on a script; a failure is reported, not hidden."""
     r = subprocess.run(["gnuplot"], input=script, text=True, capture_output=True)
     if r.returncode != 0:
-        sys.stderr.write("gnuplot failed:\n" + r.stderr)
+        sys.stderr.write("gnuplot failed:\n" + r.stderr + r.stdout + "\nits script:\n" + script)
         raise SystemExit(1)
 
 
