@@ -1,0 +1,117 @@
+//! The path from a case to its figure lines and from there to `scripts/study`: the DEM-only
+//! restitution case (Chung & Ooi 2011 test 3, ../shared/VALIDATION.md) run by its own Allrun
+//! prints a passing figure line whose value is the rebound ratio, and the study over dt and
+//! softening records each run's cost, error and `foamdem check`'s verdict.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A fresh folder for this test (removed at the end of the test that made it).
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("foamdem-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        let name = e.file_name();
+        let s = name.to_string_lossy();
+        if s == "VTK" || s == "post" || s.starts_with("log.") {
+            continue;
+        }
+        if e.file_type().unwrap().is_dir() {
+            copy_dir(&e.path(), &to.join(&name));
+        } else {
+            std::fs::copy(e.path(), to.join(&name)).unwrap();
+        }
+    }
+}
+
+fn run(cmd: &mut Command) -> String {
+    let out = cmd
+        .env("FOAMDEM_ROOT", root())
+        .env("FOAMDEM_BIN", env!("CARGO_BIN_EXE_foamdem"))
+        .output()
+        .expect("cannot start");
+    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{cmd:?} failed:\n{text}");
+    text
+}
+
+#[test]
+fn restitution_case_prints_its_figure_line() {
+    let dir = scratch("restitution-case");
+    let case = dir.join("restitution");
+    copy_dir(&root().join("cases/restitution"), &case);
+    let out = run(Command::new("timeout").arg("300").arg(case.join("Allrun")));
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("figure: restitution/rebound_ratio = "))
+        .unwrap_or_else(|| panic!("no figure line in:\n{out}"));
+    let value: f64 = line["figure: restitution/rebound_ratio = ".len()..]
+        .split(';')
+        .next()
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    // Chung & Ooi test 3: the rebound ratio is the restitution coefficient, 0.5, within 1e-3
+    assert!((value - 0.5).abs() <= 1e-3, "rebound ratio {value}: {line}");
+    assert!(line.ends_with("; pass"), "{line}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn study_records_error_cost_and_checks_verdict() {
+    let out_dir = scratch("study");
+    run(Command::new("timeout")
+        .arg("600")
+        .arg(root().join("scripts/study"))
+        .args(["restitution", "--quick", "--out"])
+        .arg(&out_dir));
+    let csv = std::fs::read_to_string(out_dir.join("restitution.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| {
+            // the label is quoted (it holds commas); the other fields are plain
+            let rest = l.rsplit_once('"').map(|(_, r)| r).unwrap_or(l);
+            std::iter::once(String::new())
+                .chain(rest.trim_start_matches(',').split(',').map(str::to_string))
+                .collect()
+        })
+        .collect();
+    // quick grid: dt/T_R in {0.02, 0.2, 0.7} x softening in {1, 1000}
+    assert_eq!(rows.len(), 6, "{csv}");
+    for r in &rows {
+        let dt: f64 = r[col("dt_over_TR")].parse().unwrap();
+        let steps: f64 = r[col("particle_steps")].parse().unwrap();
+        assert!(steps > 0.0, "a run did not run: {r:?}");
+        let check = &r[col("check")];
+        // foamdem check: refuses dt > 0.5 T_R, warns above 0.2 T_R (README, time step)
+        if dt > 0.5 {
+            assert_eq!(check, "refused", "{r:?}");
+        } else if dt < 0.1 {
+            assert_eq!(check, "passed", "{r:?}");
+        }
+        if r[col("is_default")] == "True" {
+            let err: f64 = r[col("error")].parse().unwrap();
+            assert!(err <= 1e-3, "the default's error {err}: {r:?}");
+            assert_eq!(r[col("outcome")], "within");
+        }
+    }
+    for png in ["restitution.png", "restitution-map.png"] {
+        let bytes = std::fs::read(out_dir.join(png)).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{png} is not a PNG");
+    }
+    std::fs::remove_dir_all(&out_dir).unwrap();
+}
