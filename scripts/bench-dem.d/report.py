@@ -7,8 +7,14 @@ RESULTS.jsonl holds one JSON object per run (scene, threads, variant, parsed res
 SCENES.json the generator's summaries. Writes the report to stdout and OUT_TXT, and the bar
 chart's data to PLOT_DAT.
 """
+import contextlib
+import io
 import json
+import os
 import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "post"))
+import foamdem_post as fp  # noqa: E402
 
 rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
 scenes = json.load(open(sys.argv[2]))
@@ -126,6 +132,20 @@ for scene, th in order:
             continue
         say(f"  {scene:<7} {th:>3} {name:<30} {f['atoms']:>6} {f['zmean']:>12.5e} {f['ke_trans']:>12.4e} {f['ke_rot']:>12.4e} {f['vxmean']:>12.4e}")
 say("  (SI units for the bed: m, J, m/s; the chute in units of d, m and g.)")
+
+# Figure lines: foamdem against the fastest LAMMPS style of each scene, wall clock, against the
+# goal of issue 10 (at least 1.05x on both scenes with 1 and 2 threads)
+say("")
+for scene, th in order:
+    fd = get(scene, th, "foamdem")
+    best = max((get(scene, th, "lammps", v) for v in variants.get(scene, [])), key=lambda r: mps(r), default=None)
+    if not fd or not best:
+        continue
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        fp.figure("bench-dem", "%s_%dthreads_speed_ratio" % (scene, th), mps(fd) / mps(best), "x LAMMPS", 1.05,
+                  "issue 10: foamdem at least 1.05x the fastest LAMMPS style, wall clock", 0, kind="min", fmt="{:.2f}")
+    say(buf.getvalue().rstrip())
 
 text = "\n".join(lines) + "\n"
 sys.stdout.write(text)
