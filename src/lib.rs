@@ -5,6 +5,7 @@
 //! integration), `coupling` (fluid mesh, locating, voidage, fluid forces, averaging, the MPI
 //! link), `io` (case input, VTK output, restart files).
 
+pub mod case;
 pub mod coupling;
 pub mod dem;
 pub mod io;

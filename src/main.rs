@@ -4,8 +4,8 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use foamdem::dem::insertion::{region_volume, Template};
 use foamdem::dem::materials::MaterialTable;
-use foamdem::dem::timestep::StepLimits;
-use foamdem::io::config::{CasePaths, Config, Insertion, RollingSpec};
+use foamdem::case::{CasePaths, Config, Insertion, RollingSpec};
+use foamdem::dem::contact::EpsdSpec;
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -121,17 +121,17 @@ fn particle_estimate(cfg: &Config, templates: &[Template]) -> f64 {
 fn check(case: PathBuf) -> Result<()> {
     let paths = CasePaths::resolve(&case)?;
     let cfg = Config::load(&paths.json)?;
-    let mats = MaterialTable::from_config(&cfg)?;
-    let templates = Template::all(&cfg, &mats);
-    let lim = StepLimits::compute(&cfg, &mats, &templates);
+    let mats = MaterialTable::new(&cfg.materials, &cfg.pair_overrides)?;
+    let templates = Template::all(&cfg.templates, &mats);
+    let lim = foamdem::case::build::limits(&cfg, &mats, &templates, &cfg.contact.build());
     println!("case: {}", paths.json.display());
     println!("contact model: {:?}", cfg.contact);
     println!(
         "rolling model: {}",
         match &cfg.rolling {
             None => "none".to_string(),
-            Some(RollingSpec::Cdt {}) => "cdt".into(),
-            Some(RollingSpec::Epsd { damping_ratio }) =>
+            Some(RollingSpec::Cdt(_)) => "cdt".into(),
+            Some(RollingSpec::Epsd(EpsdSpec { damping_ratio })) =>
                 format!("epsd (damping ratio {damping_ratio})"),
         }
     );

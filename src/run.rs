@@ -21,7 +21,7 @@ pub struct RunSummary {
 /// Builds the run of a case: fresh, or resumed from `restart.from`.
 pub fn prepare(paths: &CasePaths, cfg: &Config) -> Result<Simulation> {
     let file = paths.json.display().to_string();
-    let limits_sim = Simulation::build(cfg, false).context(file.clone())?;
+    let limits_sim = Simulation::from_config_unstarted(cfg).context(file.clone())?;
     let lim = &limits_sim.limits;
     if let Some(msg) = lim.refuse(cfg.accept_large_dt) {
         bail!("{}: {msg}", paths.json.display());

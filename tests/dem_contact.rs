@@ -367,3 +367,46 @@ fn pair_constants_follow_the_mixing_rules() {
         st_sn_sqrt: 0.0,
     };
 }
+
+/// A sphere thrown radially outwards against the inside of a cylinder wall (radius 50 r, axis
+/// z, no gravity) rebounds with the restitution of the pair, within 1e-3 as on a plane (the
+/// contact uses R* = r: the wall's curvature is left out), and turns back along the radius.
+#[test]
+fn cylinder_wall_inside_rebounds_with_the_restitution() {
+    let (e_mod, nu, rho, r, v, e): (f64, f64, f64, f64, f64, f64) = (4.8e10, 0.2, 2800.0, 0.001, 0.5, 0.5);
+    let m = rho * 4.0 / 3.0 * PI * r.powi(3);
+    let y = effective_youngs(e_mod, nu, 7e10, 0.3);
+    let dt = hertz_contact_time(m, r, y, v) / 2000.0;
+    let big = 50.0 * r;
+    let wall = format!(
+        r#"{{ "type": "cylinder", "axis": "z", "centre": [0, 0], "radius": {big:e}, "min": -0.5, "max": 0.5, "side": "inside", "material": "w" }}"#
+    );
+    let mut sim = sim_from(&no_gravity_case(
+        (e_mod, nu, e, 0.0, rho),
+        (7e10, 0.3, e, 0.0),
+        dt,
+        &wall,
+        "",
+    ));
+    let pm = mat(&sim, "p");
+    let dir = V3::new(0.6, 0.8, 0.0);
+    add(&mut sim, dir * (big - 1.01 * r), dir * v, r, rho, pm);
+    sim.refresh_forces().unwrap();
+    let mut touched = false;
+    for _ in 0..200_000 {
+        sim.advance(1).unwrap();
+        let rho_c = sim.particles.x[0].norm();
+        if rho_c + r > big {
+            touched = true;
+        } else if touched {
+            break;
+        }
+    }
+    let vf = sim.particles.v[0];
+    let ratio = -vf.dot(&dir) / v;
+    let sideways = (vf - dir * vf.dot(&dir)).norm() / v;
+    eprintln!("cylinder wall, inside: rebound ratio {ratio:.7} (e = {e}), sideways {sideways:.1e}");
+    assert!(touched, "the sphere never reached the wall");
+    assert!((ratio - e).abs() < 1e-3, "realised {ratio}");
+    assert!(sideways < 1e-9, "sideways {sideways}");
+}

@@ -223,7 +223,7 @@ fn restart_resumes_bit_identically() {
     let file = dir.join("r.bin");
     restart::write(&first, &file).unwrap();
     drop(first);
-    let mut resumed = Simulation::build(&cfg, false).unwrap();
+    let mut resumed = Simulation::from_config_unstarted(&cfg).unwrap();
     restart::read(&mut resumed, &file).unwrap();
     resumed.advance(n).unwrap();
     std::fs::remove_dir_all(&dir).ok();
@@ -236,7 +236,7 @@ fn restart_resumes_bit_identically() {
     assert!(state(&straight) == state(&resumed), "restarted run differs");
     assert!(
         straight.nbr.roll == resumed.nbr.roll
-            && straight.particles.wall_shear == resumed.particles.wall_shear
+            && straight.wall_contacts == resumed.wall_contacts
     );
 }
 

@@ -312,3 +312,60 @@ pub fn average(
         force_on_fluid,
     })
 }
+
+/// Hands the fluid the particles' mean drag over the interval just advanced instead of the
+/// drag at the exchange instant (fine particles' slip changes a lot within an interval). With
+/// J_p the drag impulse of particle p over the interval of length T (`mean_drag` = J_p / T),
+/// and Ksl_c as `average` set it:
+/// ```text
+/// Dm_c  = sum_p w_pc J_p / T                   (mean drag in cell c)
+/// Us_c  = U_c - Dm_c / (Ksl_c V_c)             (Ksl_c > 0: Ksl (U - Us) V = Dm exactly at the
+///                                               exchanged U, as a vector)
+/// f_c   = E_c / V_c                            (the explicit part keeps virtual mass, lift)
+/// ```
+/// In a cell with Ksl_c = 0, Us stays and f_c = (Dm_c + E_c) / V_c. With the fluid velocity
+/// held at U, the fluid's momentum source over the interval is then -sum_p J_p. Particles
+/// outside the mesh (no cell) carry nothing. Returns the force on the fluid [N].
+pub fn use_mean_drag(
+    map: &CellWeights,
+    mean_drag: &[Vector3<f64>],
+    exchanged: &[Vector3<f64>],
+    fluid_u: &[Vector3<f64>],
+    cell_volume: &[f64],
+    out: &mut CellExchange,
+) -> Result<Vector3<f64>> {
+    let (np, nc) = (mean_drag.len(), fluid_u.len());
+    ensure!(
+        exchanged.len() == np && out.ksl.len() == nc && cell_volume.len() == nc,
+        "averaging (mean drag): {np} mean drags, {} exchanged forces, {} Ksl, {} volumes for \
+         {nc} cells: expected one per particle and per cell (after `average`)",
+        exchanged.len(),
+        out.ksl.len(),
+        cell_volume.len()
+    );
+    map.check(np, nc)?;
+    for v in [&mut out.drag_sum, &mut out.exch_sum] {
+        v.clear();
+        v.resize(nc, Vector3::zeros());
+    }
+    // scatter in particle order (reproducible sums)
+    for p in 0..np {
+        for k in map.offsets[p]..map.offsets[p + 1] {
+            let (c, w) = (map.cells[k] as usize, map.weights[k]);
+            out.drag_sum[c] += mean_drag[p] * w;
+            out.exch_sum[c] += exchanged[p] * w;
+        }
+    }
+    let mut force_on_fluid = Vector3::zeros();
+    for c in 0..nc {
+        let (d, e, v) = (out.drag_sum[c], out.exch_sum[c], cell_volume[c]);
+        if out.ksl[c] > 0.0 {
+            out.us[c] = fluid_u[c] - d / (out.ksl[c] * v);
+            out.f_explicit[c] = e / v;
+        } else {
+            out.f_explicit[c] = (d + e) / v;
+        }
+        force_on_fluid -= ((fluid_u[c] - out.us[c]) * out.ksl[c] + out.f_explicit[c]) * v;
+    }
+    Ok(force_on_fluid)
+}

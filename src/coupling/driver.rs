@@ -21,7 +21,9 @@ use crate::coupling::forces::{
 use crate::coupling::link::{self, CouplingFields, DemSide, FluidFields, Link, Step};
 use crate::coupling::locate::Locator;
 use crate::coupling::voidage::Voidage;
+use crate::dem::integration::ImplicitDrag;
 use crate::dem::particles::V3;
+use crate::dem::sim::ExternalForces;
 use crate::dem::walls;
 use crate::io::config::{CasePaths, Config, CouplingSpec};
 use crate::io::progress::Progress;
@@ -83,23 +85,22 @@ fn drive(
 
     // per-particle state the coupling needs, registered so it follows reorders
     let n = sim.particles.len();
-    let fluid_force = sim
-        .particles
-        .props
-        .register_vector("fluid_force", V3::zeros(), n);
-    let cell_prop = sim.particles.props.register_scalar("cell", -1.0, n);
-    let beta_prop = sim.particles.props.register_scalar("drag_beta", 0.0, n);
-    let uf_prop = sim
-        .particles
-        .props
-        .register_vector("fluid_velocity", V3::zeros(), n);
+    let props = &mut sim.particles.props;
+    let fluid_force = props.register("fluid_force", V3::zeros(), true, n)?;
+    let cell_prop = props.register("cell", OUTSIDE, true, n)?;
+    let beta_prop = props.register("drag_beta", 0.0, true, n)?;
+    let uf_prop = props.register("fluid_velocity", V3::zeros(), true, n)?;
+    let impulse_prop = props.register("_drag_impulse", V3::zeros(), false, n)?;
     // the external force holds the non-drag part; drag goes through the implicit kick
-    let other_force = sim
-        .particles
-        .props
-        .register_vector("_fluid_force_other", V3::zeros(), n);
-    sim.external_force = Some(other_force);
-    sim.implicit_drag = Some((beta_prop, uf_prop));
+    let other_force = props.register("_fluid_force_other", V3::zeros(), false, n)?;
+    sim.set_external_forces(ExternalForces {
+        force: other_force,
+        implicit_drag: Some(ImplicitDrag {
+            beta: beta_prop,
+            fluid_velocity: uf_prop,
+            impulse: impulse_prop,
+        }),
+    });
 
     let mut fluid = FluidFields::default();
     let mut out = CouplingFields::new(n_cells);
@@ -155,9 +156,9 @@ fn drive(
         cells.extend(
             sim.particles
                 .props
-                .scalar(cell_prop)
+                .get(cell_prop)
                 .iter()
-                .map(|c| *c as i64),
+                .map(|&c| if c == OUTSIDE { -1 } else { c as i64 }),
         );
         let stats = locator.locate_all(&sim.particles.x, &mut cells);
         if stats.outside > outside_reported {
@@ -167,18 +168,16 @@ fn drive(
             );
             outside_reported = stats.outside;
         }
-        for (c, p) in cells
-            .iter()
-            .zip(sim.particles.props.scalar_mut(cell_prop).iter_mut())
-        {
-            *p = *c as f64;
-        }
         cells_u32.clear();
         cells_u32.extend(
             cells
                 .iter()
                 .map(|c| if *c < 0 { OUTSIDE } else { *c as u32 }),
         );
+        sim.particles
+            .props
+            .get_mut(cell_prop)
+            .copy_from_slice(&cells_u32);
         sim.timers.add("locate", t.elapsed());
 
         // voidage
@@ -224,7 +223,7 @@ fn drive(
         {
             let props = &mut sim.particles.props;
             for (p, f) in props
-                .vector_mut(fluid_force)
+                .get_mut(fluid_force)
                 .iter_mut()
                 .enumerate()
                 .take(np)
@@ -232,15 +231,15 @@ fn drive(
                 *f = pforces.total(p);
             }
             for (p, f) in props
-                .vector_mut(other_force)
+                .get_mut(other_force)
                 .iter_mut()
                 .enumerate()
                 .take(np)
             {
                 *f = pforces.exchanged[p] + pforces.local[p];
             }
-            props.scalar_mut(beta_prop)[..np].copy_from_slice(&pforces.beta[..np]);
-            props.vector_mut(uf_prop)[..np].copy_from_slice(&pforces.fluid_velocity[..np]);
+            props.get_mut(beta_prop)[..np].copy_from_slice(&pforces.beta[..np]);
+            props.get_mut(uf_prop)[..np].copy_from_slice(&pforces.fluid_velocity[..np]);
         }
         sim.timers.add("forces", t.elapsed());
 
@@ -259,6 +258,11 @@ fn drive(
             exchanged: &pforces.exchanged,
         };
         averaging::average(&spec.averaging, &map, &ain, &u, &volumes, &mut exch)?;
+        // the drag the particles really took over the interval just advanced, as its mean
+        if let Some((impulse, span)) = sim.take_drag_impulse().filter(|d| d.1 > 0.0) {
+            let mean: Vec<V3> = impulse.iter().map(|j| j / span).collect();
+            averaging::use_mean_drag(&map, &mean, &pforces.exchanged, &u, &volumes, &mut exch)?;
+        }
         let alpha = voidage.alpha();
         for c in 0..n_cells {
             out.alpha[c] = alpha[c];
@@ -295,7 +299,7 @@ fn drive(
             let n = p.len().max(1) as f64;
             let vm: V3 = p.v.iter().sum::<V3>() / n;
             let xm: V3 = p.x.iter().sum::<V3>() / n;
-            let fz: f64 = p.props.vector(fluid_force).iter().map(|f| f[2]).sum();
+            let fz: f64 = p.props.get(fluid_force).iter().map(|f| f[2]).sum();
             // slip = particle velocity - fluid velocity at the particle (what drag laws see)
             let slip: V3 =
                 p.v.iter()

@@ -7,10 +7,167 @@ use crate::dem::materials::MaterialTable;
 use crate::dem::particles::{Particles, V3};
 use crate::dem::rng::Rng;
 use crate::dem::walls::Wall;
-use crate::io::config::{region_bounds, Config, Distribution, Insertion, Region, SizeSpec};
+use crate::dem::spec::{Axis, Vec3};
+use serde::Deserialize;
+use std::collections::BTreeMap;
 use anyhow::{bail, Result};
 use std::collections::HashMap;
 use std::f64::consts::PI;
+
+/// A particle template of the case (`templates.<name>`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TemplateSpec {
+    pub material: String,
+    /// A fixed radius [m] ...
+    #[serde(default)]
+    pub radius: Option<f64>,
+    /// ... or a size distribution.
+    #[serde(default)]
+    pub distribution: Option<Distribution>,
+}
+
+impl TemplateSpec {
+    /// The size as one value (validated: exactly one of radius or distribution).
+    pub fn size(&self) -> SizeSpec {
+        match (&self.radius, &self.distribution) {
+            (Some(r), _) => SizeSpec::Radius { radius: *r },
+            (None, Some(d)) => SizeSpec::Distribution {
+                distribution: d.clone(),
+            },
+            (None, None) => SizeSpec::Radius { radius: 0.0 },
+        }
+    }
+}
+
+/// A fixed radius or a size distribution.
+#[derive(Debug, Clone)]
+pub enum SizeSpec {
+    Radius { radius: f64 },
+    Distribution { distribution: Distribution },
+}
+
+/// A size distribution.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "type", rename_all = "camelCase", deny_unknown_fields)]
+pub enum Distribution {
+    /// Radius uniform in [min, max].
+    Uniform { min: f64, max: f64 },
+    /// Normal radius, truncated to [mean - 3 sd, mean + 3 sd] and to positive values.
+    Normal { mean: f64, std_dev: f64 },
+    /// Discrete radii with their mass fractions (LIGGGHTS' fix particledistribution/discrete).
+    Discrete {
+        radii: Vec<f64>,
+        mass_fractions: Vec<f64>,
+    },
+}
+
+/// An insertion region.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "type", rename_all = "camelCase", deny_unknown_fields)]
+pub enum Region {
+    Box {
+        min: Vec3,
+        max: Vec3,
+    },
+    Cylinder {
+        axis: Axis,
+        centre: [f64; 2],
+        radius: f64,
+        min: f64,
+        max: f64,
+    },
+}
+
+/// An insertion command of the case.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "type", rename_all = "camelCase", deny_unknown_fields)]
+pub enum Insertion {
+    /// Random non-overlapping packing at t = 0 of a count or a solid volume fraction.
+    Pack {
+        template: String,
+        region: Region,
+        #[serde(default)]
+        count: Option<usize>,
+        #[serde(default)]
+        volume_fraction: Option<f64>,
+        #[serde(default)]
+        velocity: Option<Vec3>,
+        #[serde(default = "default_seed")]
+        seed: u64,
+    },
+    /// A simple cubic lattice with the given spacing filling the region (reproducible starts,
+    /// e.g. for benchmarks against other codes).
+    Lattice {
+        template: String,
+        region: Region,
+        spacing: f64,
+        #[serde(default)]
+        count: Option<usize>,
+        #[serde(default)]
+        velocity: Option<Vec3>,
+    },
+    /// Insertion at a rate over a time window, at random non-overlapping positions.
+    Rate {
+        template: String,
+        region: Region,
+        #[serde(default)]
+        particles_per_second: Option<f64>,
+        #[serde(default)]
+        kg_per_second: Option<f64>,
+        start: f64,
+        end: f64,
+        #[serde(default)]
+        velocity: Option<Vec3>,
+        #[serde(default = "default_seed")]
+        seed: u64,
+    },
+}
+
+
+/// The largest insertion speed of the commands [m/s] (0 without any).
+pub fn max_speed(specs: &[Insertion]) -> f64 {
+    specs
+        .iter()
+        .filter_map(|i| match i {
+            Insertion::Pack { velocity, .. }
+            | Insertion::Lattice { velocity, .. }
+            | Insertion::Rate { velocity, .. } => {
+                velocity.map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
+fn default_seed() -> u64 {
+    12345
+}
+
+/// Axis-aligned bounds of a region.
+pub fn region_bounds(r: &Region) -> (Vec3, Vec3) {
+    match r {
+        Region::Box { min, max } => (*min, *max),
+        Region::Cylinder {
+            axis,
+            centre,
+            radius,
+            min,
+            max,
+        } => {
+            let a = axis.index();
+            let (u, v) = axis.others();
+            let mut lo = [0.0; 3];
+            let mut hi = [0.0; 3];
+            lo[a] = *min;
+            hi[a] = *max;
+            lo[u] = centre[0] - radius;
+            hi[u] = centre[0] + radius;
+            lo[v] = centre[1] - radius;
+            hi[v] = centre[1] + radius;
+            (lo, hi)
+        }
+    }
+}
 
 /// A particle template ready for sampling.
 #[derive(Debug, Clone)]
@@ -22,8 +179,9 @@ pub struct Template {
 }
 
 impl Template {
-    pub fn all(cfg: &Config, mats: &MaterialTable) -> Vec<Template> {
-        cfg.templates
+    /// The case's templates (validated: materials exist and have a density).
+    pub fn all(specs: &BTreeMap<String, TemplateSpec>, mats: &MaterialTable) -> Vec<Template> {
+        specs
             .iter()
             .map(|(name, t)| {
                 let m = mats.index(&t.material).expect("validated");
@@ -269,8 +427,9 @@ pub struct Inserter {
 }
 
 impl Inserter {
-    pub fn all(cfg: &Config, templates: &[Template]) -> Vec<Inserter> {
-        cfg.insertion
+    /// The case's insertion commands (validated: templates exist).
+    pub fn all(specs: &[Insertion], templates: &[Template]) -> Vec<Inserter> {
+        specs
             .iter()
             .map(|spec| {
                 let tname = match spec {

@@ -4,8 +4,43 @@
 //! beta = ln(e) / sqrt(ln^2(e) + pi^2)  (restitution e of the pair),
 //! friction and rolling friction of the pair: the mean of the two, unless overridden.
 
-use crate::io::config::Config;
 use anyhow::Result;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+
+/// A material of the case (`materials.<name>`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    /// Young's modulus E [Pa].
+    pub youngs_modulus: f64,
+    /// Poisson ratio nu [-].
+    pub poisson_ratio: f64,
+    /// Coefficient of normal restitution e in (0, 1].
+    pub restitution: f64,
+    /// Coulomb sliding friction mu.
+    pub friction: f64,
+    /// Rolling friction coefficient mu_r (used only when a rolling model is configured).
+    #[serde(default)]
+    pub rolling_friction: f64,
+    /// Density [kg/m^3] (walls may leave it out).
+    #[serde(default)]
+    pub density: Option<f64>,
+}
+
+/// Restitution/friction for a particular material pair, overriding the mixing rule.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PairOverride {
+    pub materials: [String; 2],
+    #[serde(default)]
+    pub restitution: Option<f64>,
+    #[serde(default)]
+    pub friction: Option<f64>,
+    #[serde(default)]
+    pub rolling_friction: Option<f64>,
+}
+
 
 /// Constants of one material pair.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,9 +88,14 @@ pub struct MaterialTable {
 }
 
 impl MaterialTable {
-    pub fn from_config(cfg: &Config) -> Result<MaterialTable> {
-        let names: Vec<String> = cfg.materials.keys().cloned().collect();
-        let mats: Vec<_> = cfg.materials.values().collect();
+    /// The table of the case's materials (names in `BTreeMap` order) and pair overrides
+    /// (validated: every name exists).
+    pub fn new(
+        materials: &BTreeMap<String, Material>,
+        overrides: &[PairOverride],
+    ) -> Result<MaterialTable> {
+        let names: Vec<String> = materials.keys().cloned().collect();
+        let mats: Vec<_> = materials.values().collect();
         let n = names.len();
         let mut pairs = Vec::with_capacity(n * n);
         for a in &mats {
@@ -90,7 +130,7 @@ impl MaterialTable {
             n,
             pairs,
         };
-        for o in &cfg.pair_overrides {
+        for o in overrides {
             let i = t.index(&o.materials[0]).expect("validated");
             let j = t.index(&o.materials[1]).expect("validated");
             for (p, q) in [(i, j), (j, i)] {

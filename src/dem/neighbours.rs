@@ -13,6 +13,27 @@ use crate::dem::particles::{Particles, V3};
 use anyhow::{bail, Result};
 use rayon::prelude::*;
 
+/// The `neighbours` section of the case.
+#[derive(Debug, Clone, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NeighbourSpec {
+    /// Verlet skin as a fraction of the largest particle diameter.
+    #[serde(default = "default_skin")]
+    pub skin: f64,
+}
+
+impl Default for NeighbourSpec {
+    fn default() -> Self {
+        NeighbourSpec {
+            skin: default_skin(),
+        }
+    }
+}
+
+fn default_skin() -> f64 {
+    0.3
+}
+
 /// The domain box with its periodic axes; computes minimum-image separations.
 #[derive(Debug, Clone, Copy)]
 pub struct Domain {
@@ -304,8 +325,30 @@ impl NeighbourList {
             .any(|(x, x0)| (x - x0).norm_squared() > lim2)
     }
 
-    /// Rebuilds the list; returns the number of particles removed for leaving the domain.
-    pub fn build(&mut self, p: &mut Particles, dom: &Domain) -> Result<usize> {
+    /// Renumbers the listed pairs and build positions after the particles were reordered by
+    /// a permutation (new particle k is old particle `order[k]`). The offsets and slabs are
+    /// stale until the next `build`, which must come before the next force evaluation; it
+    /// carries the springs by the renumbered pairs.
+    pub fn renumber(&mut self, order: &[u32]) {
+        let mut new_of_old = vec![u32::MAX; order.len()];
+        for (k, &o) in order.iter().enumerate() {
+            new_of_old[o as usize] = k as u32;
+        }
+        assert!(
+            new_of_old.iter().all(|&k| k != u32::MAX),
+            "renumber: the order is not a permutation"
+        );
+        for pr in &mut self.pairs {
+            *pr = [new_of_old[pr[0] as usize], new_of_old[pr[1] as usize]];
+        }
+        if self.x0.len() == order.len() {
+            self.x0 = crate::dem::particles::gather(&self.x0, order);
+        }
+    }
+
+    /// Rebuilds the list; returns the number of particles removed for leaving the domain and
+    /// the permutation applied to the particles (new particle k was particle `order[k]`).
+    pub fn build(&mut self, p: &mut Particles, dom: &Domain) -> Result<(usize, Vec<u32>)> {
         let n_old = p.len();
         // removal of particles outside, wrapping of periodic coordinates; the bounds of the
         // particles kept
@@ -541,7 +584,7 @@ impl NeighbourList {
         self.check_slabs()?;
         self.x0 = p.x.clone();
         self.builds += 1;
-        Ok(removed)
+        Ok((removed, order))
     }
 }
 

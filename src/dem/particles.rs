@@ -6,100 +6,47 @@ use nalgebra::Vector3;
 
 pub type V3 = Vector3<f64>;
 
-/// Handle to a registered per-particle property.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum PropertyId {
-    Scalar(usize),
-    Vector(usize),
+pub use crate::dem::state::{gather, ColumnMut, ColumnRef, Prop, Registry};
+
+/// A core column of `Particles`: its name (in restart and VTK files), whether VTK writes it,
+/// and its values.
+#[derive(Debug)]
+pub struct CoreColumn<C> {
+    pub name: &'static str,
+    pub output: bool,
+    pub col: C,
 }
 
-/// Named per-particle properties, each allocated only once some model registers it.
-#[derive(Debug, Clone, Default)]
-pub struct Properties {
-    pub scalars: Vec<(String, f64, Vec<f64>)>,
-    pub vectors: Vec<(String, V3, Vec<V3>)>,
+/// The core columns, declared once: `$cb!(self_expr; field: Kind "name" output, ...)`. The
+/// order is the VTK and restart order (VTK: those marked true, after the positions).
+macro_rules! core_columns {
+    ($cb:ident, $s:expr) => {
+        $cb!($s;
+            id: U64 "id" true,
+            radius: F64 "radius" true,
+            v: V3 "velocity" true,
+            w: V3 "angular_velocity" true,
+            f: V3 "force" true,
+            x: V3 "position" false,
+            t: V3 "torque" false,
+            mass: F64 "mass" false,
+            inv_mass: F64 "inv_mass" false,
+            inv_inertia: F64 "inv_inertia" false,
+            material: U16 "material" false
+        )
+    };
 }
 
-impl Properties {
-    /// Registers (or finds) a scalar property with the value new particles get.
-    pub fn register_scalar(&mut self, name: &str, default: f64, n: usize) -> PropertyId {
-        if let Some(i) = self.scalars.iter().position(|s| s.0 == name) {
-            return PropertyId::Scalar(i);
-        }
-        self.scalars
-            .push((name.to_string(), default, vec![default; n]));
-        PropertyId::Scalar(self.scalars.len() - 1)
-    }
-
-    /// Registers (or finds) a vector property with the value new particles get.
-    pub fn register_vector(&mut self, name: &str, default: V3, n: usize) -> PropertyId {
-        if let Some(i) = self.vectors.iter().position(|s| s.0 == name) {
-            return PropertyId::Vector(i);
-        }
-        self.vectors
-            .push((name.to_string(), default, vec![default; n]));
-        PropertyId::Vector(self.vectors.len() - 1)
-    }
-
-    pub fn scalar(&self, id: PropertyId) -> &[f64] {
-        match id {
-            PropertyId::Scalar(i) => &self.scalars[i].2,
-            _ => panic!("property {id:?} is not a scalar"),
-        }
-    }
-
-    pub fn scalar_mut(&mut self, id: PropertyId) -> &mut Vec<f64> {
-        match id {
-            PropertyId::Scalar(i) => &mut self.scalars[i].2,
-            _ => panic!("property {id:?} is not a scalar"),
-        }
-    }
-
-    pub fn vector(&self, id: PropertyId) -> &[V3] {
-        match id {
-            PropertyId::Vector(i) => &self.vectors[i].2,
-            _ => panic!("property {id:?} is not a vector"),
-        }
-    }
-
-    pub fn vector_mut(&mut self, id: PropertyId) -> &mut Vec<V3> {
-        match id {
-            PropertyId::Vector(i) => &mut self.vectors[i].2,
-            _ => panic!("property {id:?} is not a vector"),
-        }
-    }
-
-    fn push_defaults(&mut self) {
-        for s in &mut self.scalars {
-            s.2.push(s.1);
-        }
-        for v in &mut self.vectors {
-            v.2.push(v.1);
-        }
-    }
-
-    fn permute(&mut self, order: &[u32]) {
-        for s in &mut self.scalars {
-            s.2 = gather(&s.2, order);
-        }
-        for v in &mut self.vectors {
-            v.2 = gather(&v.2, order);
-        }
-    }
+macro_rules! core_refs {
+    ($s:expr; $($f:ident : $k:ident $n:literal $o:literal),*) => {
+        vec![$(CoreColumn { name: $n, output: $o, col: ColumnRef::$k(&$s.$f) }),*]
+    };
 }
 
-/// `out[k] = src[order[k]]`.
-pub fn gather<T: Copy>(src: &[T], order: &[u32]) -> Vec<T> {
-    order.iter().map(|&o| src[o as usize]).collect()
-}
-
-/// Like [`gather`] for arrays holding `stride` entries per particle.
-pub fn gather_strided<T: Copy>(src: &[T], order: &[u32], stride: usize) -> Vec<T> {
-    let mut out = Vec::with_capacity(order.len() * stride);
-    for &o in order {
-        out.extend_from_slice(&src[o as usize * stride..(o as usize + 1) * stride]);
-    }
-    out
+macro_rules! core_muts {
+    ($s:expr; $($f:ident : $k:ident $n:literal $o:literal),*) => {
+        vec![$(CoreColumn { name: $n, output: $o, col: ColumnMut::$k(&mut $s.$f) }),*]
+    };
 }
 
 /// All spheres of a run.
@@ -119,13 +66,8 @@ pub struct Particles {
     /// 1 / (2/5 m r^2).
     pub inv_inertia: Vec<f64>,
     pub material: Vec<u16>,
-    /// Per-particle, per-wall tangential springs (n * n_walls).
-    pub wall_shear: Vec<V3>,
-    /// Per-particle, per-wall rolling springs (only with a rolling law that has history).
-    pub wall_roll: Vec<V3>,
-    pub n_walls: usize,
-    pub wall_roll_on: bool,
-    pub props: Properties,
+    /// The registered columns (allocated when a configured model asks).
+    pub props: Registry,
     pub next_id: u64,
 }
 
@@ -154,35 +96,58 @@ impl Particles {
         self.inv_mass.push(1.0 / m);
         self.inv_inertia.push(1.0 / (0.4 * m * radius * radius));
         self.material.push(material);
-        self.wall_shear
-            .extend(std::iter::repeat(V3::zeros()).take(self.n_walls));
-        if self.wall_roll_on {
-            self.wall_roll
-                .extend(std::iter::repeat(V3::zeros()).take(self.n_walls));
-        }
         self.props.push_defaults();
         id
     }
 
-    /// Reorders every per-particle array: new particle k is old particle `order[k]`; particles
-    /// not named in `order` are dropped.
+    /// The core columns, in their declared order.
+    pub fn core_columns(&self) -> Vec<CoreColumn<ColumnRef<'_>>> {
+        core_columns!(core_refs, self)
+    }
+
+    /// The core columns, mutable.
+    pub fn core_columns_mut(&mut self) -> Vec<CoreColumn<ColumnMut<'_>>> {
+        core_columns!(core_muts, self)
+    }
+
+    /// Reorders every per-particle array (core and registered): new particle k is old particle
+    /// `order[k]`; particles not named in `order` are dropped.
     pub fn permute(&mut self, order: &[u32]) {
-        self.id = gather(&self.id, order);
-        self.x = gather(&self.x, order);
-        self.v = gather(&self.v, order);
-        self.w = gather(&self.w, order);
-        self.f = gather(&self.f, order);
-        self.t = gather(&self.t, order);
-        self.radius = gather(&self.radius, order);
-        self.mass = gather(&self.mass, order);
-        self.inv_mass = gather(&self.inv_mass, order);
-        self.inv_inertia = gather(&self.inv_inertia, order);
-        self.material = gather(&self.material, order);
-        self.wall_shear = gather_strided(&self.wall_shear, order, self.n_walls);
-        if self.wall_roll_on {
-            self.wall_roll = gather_strided(&self.wall_roll, order, self.n_walls);
+        for mut c in self.core_columns_mut() {
+            c.col.permute(order);
         }
-        self.props.permute(order);
+        for c in self.props.columns_mut() {
+            c.data.column_mut().permute(order);
+        }
+    }
+
+    /// Appends particle i's entry of every column (core, then registered) in `pack`'s
+    /// encoding: what an MPI migration sends.
+    pub fn pack(&self, i: usize, out: &mut Vec<u8>) {
+        for c in self.core_columns() {
+            c.col.pack(i, out);
+        }
+        for c in self.props.columns() {
+            c.data.column().pack(i, out);
+        }
+    }
+
+    /// Appends a particle packed by `pack` on a run with the same columns; returns the bytes
+    /// read.
+    pub fn unpack_push(&mut self, b: &[u8]) -> usize {
+        let mut at = 0;
+        for mut c in self.core_columns_mut() {
+            let s = crate::dem::state::packed_size(c.col.kind());
+            c.col.unpack_push(&b[at..at + s]);
+            at += s;
+        }
+        for c in self.props.columns_mut() {
+            let mut col = c.data.column_mut();
+            let s = crate::dem::state::packed_size(col.kind());
+            col.unpack_push(&b[at..at + s]);
+            at += s;
+        }
+        at
     }
 
     /// Total kinetic energy, translational plus rotational.

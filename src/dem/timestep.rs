@@ -6,11 +6,11 @@
 //! Common practice: dt <= 0.2 T_R and at least 20 steps per contact at the highest impact
 //! speed. `run` warns above those, and refuses dt > 0.5 T_R unless the case accepts it.
 
-use crate::dem::contact::hertz_mindlin::hertz_contact_time;
-use crate::dem::contact::hooke::hooke_contact_time;
+use crate::dem::contact::{ContactModel, LawLimits};
 use crate::dem::insertion::{sphere_volume, Template};
-use crate::dem::materials::MaterialTable;
-use crate::io::config::{Config, ContactSpec, Insertion};
+use crate::dem::materials::{Material, MaterialTable};
+use crate::dem::particles::V3;
+use std::collections::BTreeMap;
 
 /// Rayleigh time T_R = pi R sqrt(rho/G) / (0.1631 nu + 0.8766).
 pub fn rayleigh_time(radius: f64, density: f64, youngs: f64, nu: f64) -> f64 {
@@ -31,23 +31,23 @@ pub struct StepLimits {
 }
 
 impl StepLimits {
-    pub fn compute(cfg: &Config, mats: &MaterialTable, templates: &[Template]) -> StepLimits {
-        let g = (cfg.gravity[0].powi(2) + cfg.gravity[1].powi(2) + cfg.gravity[2].powi(2)).sqrt();
-        let l = &cfg.domain;
-        let height = (0..3).map(|k| l.max[k] - l.min[k]).fold(0.0, f64::max);
-        let v_ins = cfg
-            .insertion
-            .iter()
-            .filter_map(|i| match i {
-                Insertion::Pack { velocity, .. }
-                | Insertion::Lattice { velocity, .. }
-                | Insertion::Rate { velocity, .. } => {
-                    velocity.map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
-                }
-            })
-            .fold(0.0, f64::max);
-        let impact_speed = cfg
-            .max_impact_speed
+    /// The limits of a case: its dt, gravity, domain `height` (its largest extent), the
+    /// largest insertion speed, the impact speed it gives (None: free fall over the height
+    /// plus the insertion speed), its materials, templates and contact law.
+    #[allow(clippy::too_many_arguments)]
+    pub fn compute(
+        dt: f64,
+        gravity: &V3,
+        height: f64,
+        v_ins: f64,
+        max_impact_speed: Option<f64>,
+        materials: &BTreeMap<String, Material>,
+        mats: &MaterialTable,
+        templates: &[Template],
+        contact: &ContactModel,
+    ) -> StepLimits {
+        let g = (gravity[0].powi(2) + gravity[1].powi(2) + gravity[2].powi(2)).sqrt();
+        let impact_speed = max_impact_speed
             .unwrap_or_else(|| (2.0 * g * height).sqrt() + v_ins)
             .max(1e-6);
         let mut rayleigh: Option<f64> = None;
@@ -56,7 +56,7 @@ impl StepLimits {
             let r = t.min_radius();
             let m = t.density * sphere_volume(r);
             let mname = &mats.names[t.material as usize];
-            let mat = &cfg.materials[mname];
+            let mat = &materials[mname];
             let tr = rayleigh_time(r, t.density, mat.youngs_modulus, mat.poisson_ratio);
             rayleigh = Some(rayleigh.map_or(tr, |x: f64| x.min(tr)));
             // particle-particle (same template) and particle-wall
@@ -69,21 +69,16 @@ impl StepLimits {
                 pairs.push((m, r, mats.pair(t.material as usize, w).y_eff));
             }
             for (m_eff, r_eff, y_eff) in pairs {
-                let t_c = match &cfg.contact {
-                    ContactSpec::HertzMindlin {} => {
-                        hertz_contact_time(m_eff, r_eff, y_eff, impact_speed)
-                    }
-                    ContactSpec::Hooke { kn, .. } => hooke_contact_time(*kn, m_eff),
-                };
-                tc = tc.min(t_c);
+                tc = tc.min(contact.contact_time(m_eff, r_eff, y_eff, impact_speed));
             }
         }
-        let rayleigh = match cfg.contact {
-            ContactSpec::HertzMindlin {} => rayleigh,
-            ContactSpec::Hooke { .. } => None,
+        let rayleigh = if contact.rayleigh_applies() {
+            rayleigh
+        } else {
+            None
         };
         StepLimits {
-            dt: cfg.dt,
+            dt,
             rayleigh,
             contact_time: tc,
             impact_speed,

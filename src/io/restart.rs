@@ -1,16 +1,19 @@
 //! Restart files: the whole state of a DEM run (particles in their current order, every
-//! per-particle property, contact and wall springs, the neighbour list as built, walls,
-//! insertion generators, step and time), so a resumed run is bit-identical to one that never
-//! stopped. Little-endian binary, a magic word and a version first.
+//! column of the state registry by name and kind, pair and wall-contact springs, the
+//! neighbour list as built, walls, insertion generators, step and time), so a resumed run is
+//! bit-identical to one that never stopped. Little-endian binary, a magic word and a version
+//! first. Version 3: columns by name and kind (the core ones from `Particles::core_columns`,
+//! then the registered ones), the wall-contact list keyed by (particle, wall element).
 
 use crate::dem::particles::V3;
 use crate::dem::sim::Simulation;
-use crate::dem::walls::Shape;
+use crate::dem::state::{packed_size, Column, ColumnRef, Kind, Storage};
+use crate::dem::walls::ElementId;
 use anyhow::{bail, Context, Result};
 use std::path::Path;
 
 const MAGIC: &[u8; 16] = b"FOAMDEM-RESTART\0";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 
 #[derive(Default)]
 struct W(Vec<u8>);
@@ -37,6 +40,15 @@ impl W {
     fn str(&mut self, s: &str) {
         self.u64(s.len() as u64);
         self.0.extend_from_slice(s.as_bytes());
+    }
+    /// A column: its name, kind, length and entries (8 bytes per number, 24 per vector).
+    fn column(&mut self, name: &str, c: ColumnRef) {
+        self.str(name);
+        self.u64(c.kind().tag());
+        self.u64(c.len() as u64);
+        for i in 0..c.len() {
+            c.pack(i, &mut self.0);
+        }
     }
 }
 
@@ -95,6 +107,17 @@ impl R<'_> {
         let n = self.len()?;
         Ok(String::from_utf8_lossy(self.take(n)?).into_owned())
     }
+    /// A column's name, kind and packed entries.
+    fn column(&mut self) -> Result<(String, Kind, usize, &[u8])> {
+        let name = self.str()?;
+        let tag = self.u64()?;
+        let Some(kind) = Kind::from_tag(tag) else {
+            bail!("{}: corrupt restart file: column `{name}` of unknown kind {tag}", self.file);
+        };
+        let n = self.len()?;
+        let bytes = self.take(n * packed_size(kind))?;
+        Ok((name, kind, n, bytes))
+    }
 }
 
 /// Writes the state of `sim` to `path` (through a temporary file, so no half-written restart).
@@ -108,30 +131,17 @@ pub fn write(sim: &Simulation, path: &Path) -> Result<()> {
     let p = &sim.particles;
     w.u64(p.len() as u64);
     w.u64(p.next_id);
-    w.u64(p.n_walls as u64);
-    w.u64(p.wall_roll_on as u64);
-    w.u64(p.id.len() as u64);
-    p.id.iter().for_each(|x| w.u64(*x));
-    for a in [&p.x, &p.v, &p.w, &p.f, &p.t] {
-        w.v3s(a);
+    let core = p.core_columns();
+    w.u64(core.len() as u64);
+    for c in &core {
+        w.column(c.name, c.col);
     }
-    for a in [&p.radius, &p.mass, &p.inv_mass, &p.inv_inertia] {
-        w.f64s(a);
-    }
-    w.u32s(&p.material.iter().map(|m| *m as u32).collect::<Vec<_>>());
-    w.v3s(&p.wall_shear);
-    w.v3s(&p.wall_roll);
-    w.u64(p.props.scalars.len() as u64);
-    for (name, def, vals) in &p.props.scalars {
-        w.str(name);
-        w.f64(*def);
-        w.f64s(vals);
-    }
-    w.u64(p.props.vectors.len() as u64);
-    for (name, def, vals) in &p.props.vectors {
-        w.str(name);
-        w.v3s(&[*def]);
-        w.v3s(vals);
+    let reg = p.props.columns();
+    w.u64(reg.len() as u64);
+    for c in reg {
+        w.u64(c.output as u64);
+        w.column(&c.name, c.data.default_column());
+        w.column(&c.name, c.data.column());
     }
     // neighbour list exactly as built
     let nb = &sim.nbr;
@@ -149,13 +159,18 @@ pub fn write(sim: &Simulation, path: &Path) -> Result<()> {
     w.u32s(&nb.slab_start);
     w.u64(nb.slab_wrap as u64);
     w.v3s(&nb.x0);
+    // wall contacts with their springs
+    let wc = &sim.wall_contacts;
+    w.u64(wc.roll_on as u64);
+    w.u32s(&wc.first);
+    w.u32s(&wc.element.iter().flat_map(|e| [e.wall, e.element]).collect::<Vec<_>>());
+    w.v3s(&wc.shear);
+    w.v3s(&wc.roll);
     // walls (moving walls have moved)
     w.u64(sim.walls.len() as u64);
     for wall in &sim.walls {
-        match &wall.shape {
-            Shape::Plane(pl) => w.v3s(&[pl.point, pl.normal]),
-            Shape::Cylinder(c) => w.f64s(&[c.centre[0], c.centre[1], c.min, c.max]),
-        }
+        w.str(wall.shape.name());
+        w.f64s(&wall.shape.get().state());
     }
     // insertion generators
     w.u64(sim.inserters.len() as u64);
@@ -222,34 +237,36 @@ pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
     let n = r.u64()? as usize;
     let p = &mut sim.particles;
     p.next_id = r.u64()?;
-    let nw = r.u64()? as usize;
-    if nw != p.n_walls {
+    // the core columns: the same names and kinds in the same order as this build declares
+    let n_core = r.u64()? as usize;
+    let mut core = p.core_columns_mut();
+    if n_core != core.len() {
         bail!(
-            "{file}: {nw} walls in the restart file: expected {} as in the case",
-            p.n_walls
+            "{file}: {n_core} core particle columns: expected {} ({})",
+            core.len(),
+            core.iter().map(|c| c.name).collect::<Vec<_>>().join(", ")
         );
     }
-    let roll_on = r.u64()? != 0;
-    if roll_on != p.wall_roll_on {
-        bail!("{file}: the restart file and the case disagree on the rolling model's history");
+    for c in core.iter_mut() {
+        let (name, kind, len, bytes) = r.column()?;
+        if name != c.name || kind != c.col.kind() {
+            bail!(
+                "{file}: particle column `{name}` ({}): expected `{}` ({})",
+                kind.name(),
+                c.name,
+                c.col.kind().name()
+            );
+        }
+        if len != n {
+            bail!("{file}: corrupt restart file: column `{name}` has {len} entries for {n} particles");
+        }
+        c.col.clear();
+        let s = packed_size(kind);
+        for k in 0..len {
+            c.col.unpack_push(&bytes[k * s..(k + 1) * s]);
+        }
     }
-    let nid = r.len()?;
-    p.id = (0..nid).map(|_| r.u64()).collect::<Result<_>>()?;
-    p.x = r.v3s()?;
-    p.v = r.v3s()?;
-    p.w = r.v3s()?;
-    p.f = r.v3s()?;
-    p.t = r.v3s()?;
-    p.radius = r.f64s()?;
-    p.mass = r.f64s()?;
-    p.inv_mass = r.f64s()?;
-    p.inv_inertia = r.f64s()?;
-    p.material = r.u32s()?.into_iter().map(|m| m as u16).collect();
-    p.wall_shear = r.v3s()?;
-    p.wall_roll = r.v3s()?;
-    if p.x.len() != n || p.id.len() != n || p.material.len() != n || p.wall_shear.len() != n * nw {
-        bail!("{file}: corrupt restart file: per-particle arrays disagree with the count {n}");
-    }
+    drop(core);
     if p.material
         .iter()
         .any(|m| *m as usize >= sim.materials.len())
@@ -259,18 +276,47 @@ pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
             sim.materials.len()
         );
     }
-    p.props.scalars.clear();
+    // the registered columns: those this run registered must be in the file with their kind;
+    // the file's others are kept for the models that register them later
+    let mut reg: Vec<Column> = Vec::new();
     for _ in 0..r.u64()? {
-        let name = r.str()?;
-        let def = r.f64()?;
-        p.props.scalars.push((name, def, r.f64s()?));
+        let output = r.u64()? != 0;
+        let (name, kind, len, bytes) = r.column()?;
+        if len != 1 {
+            bail!("{file}: corrupt restart file: column `{name}` has {len} defaults");
+        }
+        let Some(mut data) = Storage::empty(kind, bytes) else {
+            bail!("{file}: registered column `{name}` of kind {}: not a registrable kind", kind.name());
+        };
+        let (name2, kind2, len, bytes) = r.column()?;
+        if name2 != name || kind2 != kind || len != n {
+            bail!("{file}: corrupt restart file: column `{name}` ({} entries for {n} particles)", len);
+        }
+        let s = packed_size(kind);
+        let mut col = data.column_mut();
+        for k in 0..len {
+            col.unpack_push(&bytes[k * s..(k + 1) * s]);
+        }
+        reg.push(Column { name, output, data });
     }
-    p.props.vectors.clear();
-    for _ in 0..r.u64()? {
-        let name = r.str()?;
-        let def = r.v3s()?[0];
-        p.props.vectors.push((name, def, r.v3s()?));
+    for c in p.props.columns_mut() {
+        match reg.iter().position(|f| f.name == c.name) {
+            Some(k) if reg[k].data.kind() == c.data.kind() => {
+                c.data = reg.remove(k).data;
+            }
+            Some(k) => bail!(
+                "{file}: per-particle property `{}`: {} in the file: expected {}",
+                c.name,
+                reg[k].data.kind().name(),
+                c.data.kind().name()
+            ),
+            None => bail!(
+                "{file}: per-particle property `{}` that this case's models need is not in the restart file",
+                c.name
+            ),
+        }
     }
+    reg.into_iter().for_each(|c| p.props.adopt(c));
     let nb = &mut sim.nbr;
     nb.skin = r.f64()?;
     nb.builds = r.u64()?;
@@ -292,23 +338,39 @@ pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
     }
     nb.check_slabs()
         .with_context(|| format!("{file}: corrupt restart file"))?;
+    let wc = &mut sim.wall_contacts;
+    let roll_on = r.u64()? != 0;
+    if roll_on != wc.roll_on {
+        bail!("{file}: the restart file and the case disagree on the rolling model's history");
+    }
+    wc.first = r.u32s()?;
+    wc.element = r
+        .u32s()?
+        .chunks(2)
+        .map(|c| ElementId {
+            wall: c[0],
+            element: c[1],
+        })
+        .collect();
+    wc.shear = r.v3s()?;
+    wc.roll = r.v3s()?;
+    wc.check(n, &sim.walls)
+        .with_context(|| format!("{file}: corrupt restart file"))?;
     let nwall = r.u64()? as usize;
     if nwall != sim.walls.len() {
         bail!("{file}: {nwall} walls: expected {}", sim.walls.len());
     }
-    for wall in &mut sim.walls {
-        match &mut wall.shape {
-            Shape::Plane(pl) => {
-                let v = r.v3s()?;
-                pl.point = v[0];
-                pl.normal = v[1];
-            }
-            Shape::Cylinder(c) => {
-                let v = r.f64s()?;
-                c.centre = [v[0], v[1]];
-                c.min = v[2];
-                c.max = v[3];
-            }
+    for (k, wall) in sim.walls.iter_mut().enumerate() {
+        let kind = r.str()?;
+        if kind != wall.shape.name() {
+            bail!(
+                "{file}: wall {k} is a {kind} in the restart file: expected a {} as in the case",
+                wall.shape.name()
+            );
+        }
+        let v = r.f64s()?;
+        if !wall.shape.get_mut().set_state(&v) {
+            bail!("{file}: corrupt restart file: {} numbers for wall {k} ({kind})", v.len());
         }
     }
     let nins = r.u64()? as usize;
@@ -325,6 +387,5 @@ pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
         ins.done = r.u64()? != 0;
         ins.next_time = r.f64()?;
     }
-    sim.mark_near_walls();
     Ok(())
 }

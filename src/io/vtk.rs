@@ -1,9 +1,10 @@
 //! VTK output through vtkio: one `.vtu` per output time for the particles (id, radius,
-//! velocity, angular velocity, force and every registered property) and one for the walls,
+//! velocity, angular velocity, force: the core columns marked for output, and every
+//! registered column marked for output) and one for the walls,
 //! plus `.pvd` series files that ParaView opens as time series.
 
-use crate::dem::particles::{Particles, V3};
-use crate::dem::walls::{Shape, Wall};
+use crate::dem::particles::{ColumnRef, Particles, V3};
+use crate::dem::walls::Wall;
 use anyhow::{Context, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -17,6 +18,20 @@ pub struct VtkWriter {
 
 fn flat(v: &[V3]) -> Vec<f64> {
     v.iter().flat_map(|a| [a[0], a[1], a[2]]).collect()
+}
+
+/// A point attribute from a column: scalars, or vectors for V3 columns (flags as 0/1).
+fn attribute(name: &str, c: ColumnRef) -> Attribute {
+    match c {
+        ColumnRef::F64(v) => Attribute::scalars(name, 1).with_data(v.to_vec()),
+        ColumnRef::V3(v) => Attribute::vectors(name).with_data(flat(v)),
+        ColumnRef::U64(v) => Attribute::scalars(name, 1).with_data(v.to_vec()),
+        ColumnRef::U32(v) => Attribute::scalars(name, 1).with_data(v.to_vec()),
+        ColumnRef::U16(v) => Attribute::scalars(name, 1).with_data(v.to_vec()),
+        ColumnRef::Flag(v) => {
+            Attribute::scalars(name, 1).with_data(v.iter().map(|&b| b as u8).collect::<Vec<u8>>())
+        }
+    }
 }
 
 fn piece(
@@ -77,21 +92,17 @@ impl VtkWriter {
     ) -> Result<()> {
         let pname = format!("particles_{index:06}.vtu");
         let n = p.len() as u64;
-        let mut point = vec![
-            Attribute::scalars("id", 1).with_data(p.id.clone()),
-            Attribute::scalars("radius", 1).with_data(p.radius.clone()),
-            Attribute::vectors("velocity").with_data(flat(&p.v)),
-            Attribute::vectors("angular_velocity").with_data(flat(&p.w)),
-            Attribute::vectors("force").with_data(flat(&p.f)),
-        ];
-        for (name, _, vals) in &p.props.scalars {
-            if !name.starts_with('_') {
-                point.push(Attribute::scalars(name.clone(), 1).with_data(vals.clone()));
-            }
-        }
-        for (name, _, vals) in &p.props.vectors {
-            if !name.starts_with('_') {
-                point.push(Attribute::vectors(name.clone()).with_data(flat(vals)));
+        // every column marked for output: the core ones in their declared order, then the
+        // registered ones
+        let mut point: Vec<Attribute> = p
+            .core_columns()
+            .into_iter()
+            .filter(|c| c.output)
+            .map(|c| attribute(c.name, c.col))
+            .collect();
+        for c in p.props.columns() {
+            if c.output {
+                point.push(attribute(&c.name, c.data.column()));
             }
         }
         let data = piece(
@@ -148,53 +159,9 @@ fn wall_surfaces(walls: &[Wall], (lo, hi): (V3, V3)) -> (Vec<f64>, Vec<u64>, Vec
         conn.extend(base..base + poly.len() as u64);
         offs.push(conn.len() as u64);
     };
-    let centre = (lo + hi) * 0.5;
-    let half = (hi - lo).norm() * 0.5;
     for w in walls {
-        match &w.shape {
-            Shape::Plane(pl) => {
-                let n = pl.normal;
-                let a = if n[0].abs() < 0.9 { V3::x() } else { V3::y() };
-                let u = n.cross(&a).normalize();
-                let v = n.cross(&u);
-                let c = centre - n * (centre - pl.point).dot(&n);
-                let poly = [
-                    c + (u + v) * half,
-                    c + (v - u) * half,
-                    c - (u + v) * half,
-                    c + (u - v) * half,
-                ];
-                add(&poly, &mut pts);
-            }
-            Shape::Cylinder(cy) => {
-                let p0 = cy.axis_point();
-                let mut e = V3::zeros();
-                e[cy.axis] = 1.0;
-                let (iu, iv) = match cy.axis {
-                    0 => (1, 2),
-                    1 => (0, 2),
-                    _ => (0, 1),
-                };
-                let seg = 48;
-                for k in 0..seg {
-                    let a0 = 2.0 * std::f64::consts::PI * k as f64 / seg as f64;
-                    let a1 = 2.0 * std::f64::consts::PI * (k + 1) as f64 / seg as f64;
-                    let rad = |a: f64| {
-                        let mut r = V3::zeros();
-                        r[iu] = cy.radius * a.cos();
-                        r[iv] = cy.radius * a.sin();
-                        r
-                    };
-                    let h = e * (cy.max - cy.min);
-                    let poly = [
-                        p0 + rad(a0),
-                        p0 + rad(a1),
-                        p0 + rad(a1) + h,
-                        p0 + rad(a0) + h,
-                    ];
-                    add(&poly, &mut pts);
-                }
-            }
+        for poly in w.shape.get().polygons(&lo, &hi) {
+            add(&poly, &mut pts);
         }
     }
     (pts, conn, offs)

@@ -8,45 +8,19 @@
 //! J_drag = beta dt [(u_f - u) phi1(h) - (F dt / m) phi2(h)]      (drag impulse over dt)
 //! phi1(h) = (1 - e^-h) / h,   phi2(h) = (h - 1 + e^-h) / h^2
 //! ```
+//! The exact step itself (`exponential_step`, phi1, phi2) lives with the DEM's integration
+//! (`dem::integration`), which applies it in every half kick; this file keeps the coupling's
+//! side: relaxation times, the whole-array step, the explicit comparison.
 //! Exact for the frozen-coefficient ODE at any dt (unconditionally stable: |e^-h| < 1), and it
 //! reduces to u + F dt / m at beta = 0. The drag impulses summed over a coupling interval, over
 //! its length, are the realised mean drag to hand to `averaging` so the fluid gets exactly the
 //! momentum the particle lost.
 
 use super::ParticleForces;
+pub use crate::dem::integration::{exponential_step, phi1, phi2, DragStep};
 use anyhow::{ensure, Result};
 use nalgebra::Vector3;
 use rayon::prelude::*;
-
-/// One exact step of the drag ODE: new velocity, displacement over the step, drag impulse.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DragStep {
-    /// Particle velocity at the end of the step [m/s].
-    pub velocity: Vector3<f64>,
-    /// Displacement over the step [m].
-    pub displacement: Vector3<f64>,
-    /// Impulse of the drag alone over the step [N s].
-    pub drag_impulse: Vector3<f64>,
-}
-
-/// phi1(h) = (1 - e^-h)/h, evaluated without cancellation; 1 at h = 0.
-pub fn phi1(h: f64) -> f64 {
-    if h.abs() < 1e-8 {
-        1.0 - h / 2.0
-    } else {
-        -(-h).exp_m1() / h
-    }
-}
-
-/// phi2(h) = (h - 1 + e^-h)/h^2, by its series at small h where the formula cancels; 1/2 at 0.
-pub fn phi2(h: f64) -> f64 {
-    if h.abs() < 1e-2 {
-        // Series to h^4: the next term is h^5/5040, below 2e-15 here.
-        1.0 / 2.0 - h / 6.0 + h * h / 24.0 - h * h * h / 120.0 + h * h * h * h / 720.0
-    } else {
-        (h + (-h).exp_m1()) / (h * h)
-    }
-}
 
 /// Particle relaxation time under drag, tau = m / beta [s] (infinite without drag).
 pub fn relaxation_time(mass: f64, beta: f64) -> f64 {
@@ -56,29 +30,6 @@ pub fn relaxation_time(mass: f64, beta: f64) -> f64 {
 /// Whether drag must be integrated per DEM step: tau shorter than the coupling interval.
 pub fn needs_implicit_drag(mass: f64, beta: f64, coupling_dt: f64) -> bool {
     relaxation_time(mass, beta) < coupling_dt
-}
-
-/// Advances a particle over `dt` under drag `beta (u_f - u_p)` and a constant `other` force,
-/// exactly.
-pub fn exponential_step(
-    u_p: Vector3<f64>,
-    u_f: Vector3<f64>,
-    beta: f64,
-    mass: f64,
-    other: Vector3<f64>,
-    dt: f64,
-) -> DragStep {
-    // relative slip and the step in units of the relaxation time
-    let slip = u_f - u_p;
-    let h = beta * dt / mass;
-    let (p1, p2) = (phi1(h), phi2(h));
-    // free acceleration over the step, F dt / m
-    let a_dt = other * (dt / mass);
-    DragStep {
-        velocity: u_p + slip * (h * p1) + a_dt * p1,
-        displacement: u_p * dt + slip * (dt * h * p2) + a_dt * (dt * p2),
-        drag_impulse: (slip * p1 - a_dt * p2) * (beta * dt),
-    }
 }
 
 /// Explicit Euler step of the same ODE, for comparison only: unstable for dt > 2 tau.

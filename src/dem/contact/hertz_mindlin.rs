@@ -10,8 +10,34 @@
 //! The damping may pull (tensile total normal force near separation): that is what makes the
 //! realised restitution equal e independently of the impact speed.
 
-use super::{tangential_force, ContactInput, ContactLaw, NormalTangential, V3};
+use super::{tangential_force, ContactInput, ContactLaw, LawLimits, LawSpec, NormalTangential, V3};
 use crate::dem::materials::PairMaterial;
+use anyhow::Result;
+use serde::Deserialize;
+
+/// `"contact": {"model": "hertzMindlin"}`: no parameters (all from the materials).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HertzMindlinSpec {}
+
+impl LawSpec for HertzMindlinSpec {
+    type Law = HertzMindlin;
+    fn validate(&self) -> Result<()> {
+        Ok(())
+    }
+    fn build(&self) -> HertzMindlin {
+        HertzMindlin
+    }
+}
+
+impl LawLimits for HertzMindlin {
+    fn contact_time(&self, m_eff: f64, r_eff: f64, y_eff: f64, v: f64) -> f64 {
+        hertz_contact_time(m_eff, r_eff, y_eff, v)
+    }
+    fn rayleigh_applies(&self) -> bool {
+        true
+    }
+}
 
 /// The Hertz-Mindlin law (no parameters of its own: all from the materials).
 #[derive(Debug, Clone, Copy, Default)]

@@ -5,8 +5,63 @@
 //! Damping from restitution when gamma_n is not given: for a linear spring the realised
 //! restitution of m* gamma_n = -2 beta sqrt(kn m*) is exactly e (beta = ln e/sqrt(ln^2 e + pi^2)).
 
-use super::{tangential_force, ContactInput, ContactLaw, NormalTangential, V3};
+use super::{tangential_force, ContactInput, ContactLaw, LawLimits, LawSpec, NormalTangential, V3};
 use crate::dem::materials::PairMaterial;
+use crate::dem::spec::{non_negative, positive};
+use anyhow::Result;
+use serde::Deserialize;
+
+/// `"contact": {"model": "hooke", "kn": ..., "kt": ..., "gamma_n": ..., "gamma_t": ...}`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HookeSpec {
+    /// Normal stiffness [N/m].
+    pub kn: f64,
+    /// Tangential stiffness [N/m]; default 2/7 kn.
+    #[serde(default)]
+    pub kt: Option<f64>,
+    /// Normal damping rate [1/s] (force = m* gamma_n v_n, LAMMPS convention); default:
+    /// from the materials' restitution.
+    #[serde(default)]
+    pub gamma_n: Option<f64>,
+    /// Tangential damping rate [1/s]; default gamma_n / 2.
+    #[serde(default)]
+    pub gamma_t: Option<f64>,
+}
+
+impl LawSpec for HookeSpec {
+    type Law = Hooke;
+    fn validate(&self) -> Result<()> {
+        positive("contact.kn", self.kn)?;
+        if let Some(kt) = self.kt {
+            non_negative("contact.kt", kt)?;
+        }
+        if let Some(g) = self.gamma_n {
+            non_negative("contact.gamma_n", g)?;
+        }
+        if let Some(g) = self.gamma_t {
+            non_negative("contact.gamma_t", g)?;
+        }
+        Ok(())
+    }
+    fn build(&self) -> Hooke {
+        Hooke {
+            kn: self.kn,
+            kt: self.kt.unwrap_or(2.0 / 7.0 * self.kn),
+            gamma_n: self.gamma_n,
+            gamma_t: self.gamma_t.or(self.gamma_n.map(|g| 0.5 * g)),
+        }
+    }
+}
+
+impl LawLimits for Hooke {
+    fn contact_time(&self, m_eff: f64, _r_eff: f64, _y_eff: f64, _v: f64) -> f64 {
+        hooke_contact_time(self.kn, m_eff)
+    }
+    fn rayleigh_applies(&self) -> bool {
+        false
+    }
+}
 
 /// Hooke's law with its stiffnesses; damping rates in 1/s (None: from restitution).
 #[derive(Debug, Clone, Copy)]

@@ -12,12 +12,116 @@ pub mod hertz_mindlin;
 pub mod hooke;
 pub mod rolling;
 
-pub use hertz_mindlin::HertzMindlin;
-pub use hooke::Hooke;
-pub use rolling::{Cdt, Epsd, NoRolling, RollingLaw};
+pub use hertz_mindlin::{HertzMindlin, HertzMindlinSpec};
+pub use hooke::{Hooke, HookeSpec};
+pub use rolling::{
+    with_rolling_law, Cdt, CdtSpec, Epsd, EpsdSpec, NoRolling, RollingLaw, RollingModel,
+    RollingSpec, ROLLING_LAWS,
+};
 
 use crate::dem::materials::PairMaterial;
+use crate::dem::spec::Registered;
+use anyhow::Result;
 use nalgebra::Vector3;
+
+/// The input spec of a contact law: checks its parameters and builds the law.
+pub trait LawSpec {
+    type Law;
+    /// Checks the parameters (errors name the field under `contact`).
+    fn validate(&self) -> Result<()>;
+    fn build(&self) -> Self::Law;
+}
+
+/// Time-step limits of a contact law.
+pub trait LawLimits {
+    /// Duration of a contact of effective mass `m_eff`, radius `r_eff`, modulus `y_eff` at
+    /// impact speed `v` [s].
+    fn contact_time(&self, m_eff: f64, r_eff: f64, y_eff: f64, v: f64) -> f64;
+    /// Whether the Rayleigh time of the materials limits the step (elastic material laws).
+    fn rayleigh_applies(&self) -> bool;
+}
+
+/// Declares the registered contact laws once: the input spec enum (`"contact": {"model":
+/// ...}`), the run's law enum, their matches, the list the docs test reads, and
+/// `with_contact_law!` (the one match outside the hot loops). A forgotten arm cannot exist:
+/// every match is generated from this list.
+macro_rules! contact_laws {
+    ($d:tt $($(#[$doc:meta])* $v:ident($module:ident :: $law:ident, $spec:ident) = $json:literal;)*) => {
+        /// The normal/tangential contact law of the case.
+        #[derive(Debug, Clone, serde::Deserialize)]
+        #[serde(tag = "model", deny_unknown_fields)]
+        pub enum ContactSpec {
+            $($(#[$doc])* #[serde(rename = $json)] $v($module::$spec),)*
+        }
+
+        /// The contact law of a run, matched once per call of `Simulation::advance`.
+        #[derive(Debug, Clone, Copy)]
+        pub enum ContactModel {
+            $($v($module::$law),)*
+        }
+
+        impl ContactSpec {
+            /// Checks the law's parameters.
+            pub fn validate(&self) -> Result<()> {
+                match self {
+                    $(ContactSpec::$v(s) => s.validate(),)*
+                }
+            }
+            /// The law of a run.
+            pub fn build(&self) -> ContactModel {
+                match self {
+                    $(ContactSpec::$v(s) => ContactModel::$v(s.build()),)*
+                }
+            }
+            /// The law's name in the input.
+            pub fn name(&self) -> &'static str {
+                match self {
+                    $(ContactSpec::$v(_) => $json,)*
+                }
+            }
+        }
+
+        impl LawLimits for ContactModel {
+            fn contact_time(&self, m_eff: f64, r_eff: f64, y_eff: f64, v: f64) -> f64 {
+                match self {
+                    $(ContactModel::$v(l) => l.contact_time(m_eff, r_eff, y_eff, v),)*
+                }
+            }
+            fn rayleigh_applies(&self) -> bool {
+                match self {
+                    $(ContactModel::$v(l) => l.rayleigh_applies(),)*
+                }
+            }
+        }
+
+        /// The registered contact laws (input name, source file).
+        pub const CONTACT_LAWS: &[Registered] = &[
+            $(Registered { name: $json, file: concat!("src/dem/contact/", stringify!($module), ".rs") },)*
+        ];
+
+        /// Runs `body` with `c` bound to the law of a `ContactModel` (by reference).
+        #[macro_export]
+        #[doc(hidden)]
+        macro_rules! with_contact_law {
+            ($d m:expr, |$d c:ident| $d body:expr) => {
+                match $d m {
+                    $($crate::dem::contact::ContactModel::$v(law) => {
+                        let $d c = &law;
+                        $d body
+                    })*
+                }
+            };
+        }
+        pub use with_contact_law;
+    };
+}
+
+contact_laws! { $
+    /// Hertz normal, Mindlin tangential, restitution-based damping (LIGGGHTS hertz/tangential_history).
+    HertzMindlin(hertz_mindlin::HertzMindlin, HertzMindlinSpec) = "hertzMindlin";
+    /// Linear spring-dashpot with tangential history.
+    Hooke(hooke::Hooke, HookeSpec) = "hooke";
+}
 
 pub type V3 = Vector3<f64>;
 

@@ -11,6 +11,126 @@
 
 use super::{rotate_into_plane, ContactInput, V3};
 use crate::dem::materials::PairMaterial;
+use crate::dem::spec::{non_negative, Registered};
+use anyhow::Result;
+use serde::Deserialize;
+
+/// `"rolling": {"model": "cdt"}`: no parameters (mu_r from the materials).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CdtSpec {}
+
+/// `"rolling": {"model": "epsd", "damping_ratio": ...}`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EpsdSpec {
+    /// Viscous damping ratio of the rolling dashpot (0: none).
+    #[serde(default)]
+    pub damping_ratio: f64,
+}
+
+impl CdtSpec {
+    fn validate(&self) -> Result<()> {
+        Ok(())
+    }
+    fn build(&self) -> Cdt {
+        Cdt
+    }
+}
+
+impl EpsdSpec {
+    fn validate(&self) -> Result<()> {
+        non_negative("rolling.damping_ratio", self.damping_ratio)
+    }
+    fn build(&self) -> Epsd {
+        Epsd {
+            damping_ratio: self.damping_ratio,
+        }
+    }
+}
+
+/// Declares the registered rolling laws once (as `contact_laws!`): the input spec enum, the
+/// run's enum (with `None` for no rolling resistance), their matches, the docs list and
+/// `with_rolling_law!`.
+macro_rules! rolling_laws {
+    ($d:tt $($(#[$doc:meta])* $v:ident($law:ident, $spec:ident) = $json:literal;)*) => {
+        /// Rolling resistance of the case.
+        #[derive(Debug, Clone, Deserialize)]
+        #[serde(tag = "model", deny_unknown_fields)]
+        pub enum RollingSpec {
+            $($(#[$doc])* #[serde(rename = $json)] $v($spec),)*
+        }
+
+        /// The rolling law of a run.
+        #[derive(Debug, Clone, Copy)]
+        pub enum RollingModel {
+            None,
+            $($v($law),)*
+        }
+
+        impl RollingSpec {
+            /// Checks the law's parameters.
+            pub fn validate(&self) -> Result<()> {
+                match self {
+                    $(RollingSpec::$v(s) => s.validate(),)*
+                }
+            }
+            /// The law of a run.
+            pub fn build(&self) -> RollingModel {
+                match self {
+                    $(RollingSpec::$v(s) => RollingModel::$v(s.build()),)*
+                }
+            }
+            /// The law's name in the input.
+            pub fn name(&self) -> &'static str {
+                match self {
+                    $(RollingSpec::$v(_) => $json,)*
+                }
+            }
+        }
+
+        impl RollingModel {
+            /// Whether the law keeps a rolling spring per contact.
+            pub fn has_history(&self) -> bool {
+                match self {
+                    RollingModel::None => NoRolling::HISTORY,
+                    $(RollingModel::$v(_) => $law::HISTORY,)*
+                }
+            }
+        }
+
+        /// The registered rolling laws (input name, source file).
+        pub const ROLLING_LAWS: &[Registered] = &[
+            $(Registered { name: $json, file: "src/dem/contact/rolling.rs" },)*
+        ];
+
+        /// Runs `body` with `r` bound to the law of a `RollingModel` (by reference).
+        #[macro_export]
+        #[doc(hidden)]
+        macro_rules! with_rolling_law {
+            ($d m:expr, |$d r:ident| $d body:expr) => {
+                match $d m {
+                    $crate::dem::contact::RollingModel::None => {
+                        let $d r = &$crate::dem::contact::NoRolling;
+                        $d body
+                    }
+                    $($crate::dem::contact::RollingModel::$v(law) => {
+                        let $d r = &law;
+                        $d body
+                    })*
+                }
+            };
+        }
+        pub use with_rolling_law;
+    };
+}
+
+rolling_laws! { $
+    /// Constant directional torque: M = -mu_r R* |Fn| w_rel/|w_rel|.
+    Cdt(Cdt, CdtSpec) = "cdt";
+    /// Elastic-plastic spring-dashpot (Ai et al. 2011).
+    Epsd(Epsd, EpsdSpec) = "epsd";
+}
 
 /// A rolling resistance law; `ACTIVE` false compiles it out of the force loop, `HISTORY` says
 /// whether it needs the per-contact rolling spring (allocated only then).

@@ -1,15 +1,23 @@
 //! Walls: infinite planes and finite axis-aligned cylinders, each with a material. A wall may
 //! translate with a prescribed velocity (its geometry moves) and spin about its own axis with a
 //! prescribed angular velocity (its surface moves, its geometry stays: turntables, drums).
+//!
+//! A wall shape is one file (`<shape>.rs`: the geometry headed by its overlap equation, its
+//! input spec, `WallShape` and `WallShapeSpec`) plus one line in `wall_shapes!` below; every
+//! match on the shapes is generated from that list. Particle-wall contacts are listed per
+//! (particle, wall element) in `contacts.rs`.
 
+pub mod contacts;
 pub mod cylinder;
 pub mod plane;
 
-pub use cylinder::Cylinder;
-pub use plane::Plane;
+pub use contacts::WallContacts;
+pub use cylinder::{Cylinder, CylinderSide, CylinderSpec};
+pub use plane::{Plane, PlaneSpec};
 
 use crate::dem::materials::MaterialTable;
-use crate::io::config::{Config, CylinderSide, WallSpec};
+use crate::dem::spec::{Registered, Vec3};
+use anyhow::Result;
 use nalgebra::Vector3;
 
 pub type V3 = Vector3<f64>;
@@ -23,11 +31,130 @@ pub struct WallContact {
     pub overlap: f64,
 }
 
-/// The shape of a wall.
-#[derive(Debug, Clone)]
-pub enum Shape {
-    Plane(Plane),
-    Cylinder(Cylinder),
+/// One element of a wall: (wall index, element index within the wall). A plane or a cylinder
+/// is one element (0); a mesh will have one per triangle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct ElementId {
+    pub wall: u32,
+    pub element: u32,
+}
+
+/// The geometry of a wall shape.
+pub trait WallShape {
+    /// Contact of a sphere (centre x, radius r) with the surface, if they overlap.
+    fn contact(&self, x: &V3, r: f64) -> Option<WallContact>;
+    /// The point the spin turns about.
+    fn origin(&self) -> V3;
+    /// The unit axis the spin turns about.
+    fn spin_axis(&self) -> V3;
+    /// Moves the geometry by d.
+    fn translate(&mut self, d: &V3);
+    /// The geometry that moves, as numbers (restart files).
+    fn state(&self) -> Vec<f64>;
+    /// Sets what `state` gave; false if the numbers do not fit the shape.
+    fn set_state(&mut self, v: &[f64]) -> bool;
+    /// Polygons showing the surface in the VTK files, within the domain box lo..hi.
+    fn polygons(&self, lo: &V3, hi: &V3) -> Vec<Vec<V3>>;
+}
+
+/// What every wall's input has besides its shape.
+pub struct WallCommon<'a> {
+    pub material: &'a str,
+    pub velocity: Option<Vec3>,
+    pub angular_velocity: Option<f64>,
+    pub name: Option<&'a str>,
+}
+
+/// The input spec of a wall shape.
+pub trait WallShapeSpec {
+    type Shape: WallShape;
+    fn common(&self) -> WallCommon<'_>;
+    /// Checks the shape's fields (`path`: the wall's JSON path, e.g. `walls[2]`).
+    fn validate(&self, path: &str) -> Result<()>;
+    fn build(&self) -> Self::Shape;
+}
+
+/// Declares the registered wall shapes once: the input spec enum (`{"type": ...}`), the shape
+/// enum, every match on them, and the list the docs test reads.
+macro_rules! wall_shapes {
+    ($($(#[$doc:meta])* $v:ident($module:ident :: $shape:ident, $spec:ident) = $json:literal;)*) => {
+        /// A wall of the case.
+        #[derive(Debug, Clone, serde::Deserialize)]
+        #[serde(tag = "type", deny_unknown_fields)]
+        pub enum WallSpec {
+            $($(#[$doc])* #[serde(rename = $json)] $v($module::$spec),)*
+        }
+
+        /// The shape of a wall.
+        #[derive(Debug, Clone)]
+        pub enum Shape {
+            $($v($module::$shape),)*
+        }
+
+        impl WallSpec {
+            pub fn common(&self) -> WallCommon<'_> {
+                match self {
+                    $(WallSpec::$v(s) => s.common(),)*
+                }
+            }
+            pub fn validate(&self, path: &str) -> Result<()> {
+                match self {
+                    $(WallSpec::$v(s) => s.validate(path),)*
+                }
+            }
+            pub fn shape(&self) -> Shape {
+                match self {
+                    $(WallSpec::$v(s) => Shape::$v(s.build()),)*
+                }
+            }
+        }
+
+        impl Shape {
+            /// The shape's name in the input.
+            pub fn name(&self) -> &'static str {
+                match self {
+                    $(Shape::$v(_) => $json,)*
+                }
+            }
+            /// The shape as a trait object (for what is not in the hot loop).
+            pub fn get(&self) -> &dyn WallShape {
+                match self {
+                    $(Shape::$v(s) => s,)*
+                }
+            }
+            pub fn get_mut(&mut self) -> &mut dyn WallShape {
+                match self {
+                    $(Shape::$v(s) => s,)*
+                }
+            }
+            /// The point the spin turns about (inlined: the hot loop's).
+            #[inline(always)]
+            pub fn origin(&self) -> V3 {
+                match self {
+                    $(Shape::$v(s) => s.origin(),)*
+                }
+            }
+            /// Contact of a sphere with the surface (the hot loop's match, inlined).
+            #[inline(always)]
+            pub fn contact(&self, x: &V3, r: f64) -> Option<WallContact> {
+                match self {
+                    $(Shape::$v(s) => s.contact(x, r),)*
+                }
+            }
+        }
+
+        /// The registered wall shapes (input name, source file).
+        pub const WALL_SHAPES: &[Registered] = &[
+            $(Registered { name: $json, file: concat!("src/dem/walls/", stringify!($module), ".rs") },)*
+        ];
+    };
+}
+
+wall_shapes! {
+    /// An infinite plane.
+    Plane(plane::Plane, PlaneSpec) = "plane";
+    /// A finite axis-aligned cylinder, particles inside or outside.
+    Cylinder(cylinder::Cylinder, CylinderSpec) = "cylinder";
 }
 
 /// One wall with its material and motion.
@@ -46,29 +173,34 @@ impl Wall {
     /// Contact of a sphere (centre x, radius r) with this wall, if they overlap.
     #[inline(always)]
     pub fn contact(&self, x: &V3, r: f64) -> Option<WallContact> {
-        match &self.shape {
-            Shape::Plane(p) => p.contact(x, r),
-            Shape::Cylinder(c) => c.contact(x, r),
+        self.shape.contact(x, r)
+    }
+
+    /// Appends the elements of this wall (index `wall` in the run) that a sphere centred at
+    /// `x` may touch before the next neighbour build: those within `reach` (radius + skin) of
+    /// the centre, or every element of a moving wall (its geometry moves in between).
+    pub fn candidates(&self, wall: u32, x: &V3, reach: f64, out: &mut Vec<ElementId>) {
+        if self.velocity != V3::zeros() || self.contact(x, reach).is_some() {
+            out.push(ElementId { wall, element: 0 });
         }
+    }
+
+    /// Contact of a sphere with one element of this wall, if they overlap.
+    #[inline(always)]
+    pub fn element_contact(&self, _element: u32, x: &V3, r: f64) -> Option<WallContact> {
+        self.contact(x, r)
     }
 
     /// Velocity of the wall surface at point p: translation plus spin about the wall's axis.
     #[inline(always)]
     pub fn surface_velocity(&self, p: &V3) -> V3 {
-        let origin = match &self.shape {
-            Shape::Plane(pl) => pl.point,
-            Shape::Cylinder(c) => c.axis_point(),
-        };
-        self.velocity + self.omega.cross(&(p - origin))
+        self.velocity + self.omega.cross(&(p - self.shape.origin()))
     }
 
     /// Moves the wall's geometry by its translation over dt.
     pub fn advance(&mut self, dt: f64) {
         let d = self.velocity * dt;
-        match &mut self.shape {
-            Shape::Plane(p) => p.point += d,
-            Shape::Cylinder(c) => c.translate(&d),
-        }
+        self.shape.get_mut().translate(&d);
     }
 }
 
@@ -89,61 +221,21 @@ pub fn load_values(loads: &[V3]) -> String {
         .collect()
 }
 
-/// Builds the walls of a case (materials by index in `mats`).
-pub fn from_config(cfg: &Config, mats: &MaterialTable) -> Vec<Wall> {
-    cfg.walls
+/// Builds the walls of a case (materials by index in `mats`; specs validated).
+pub fn build(specs: &[WallSpec], mats: &MaterialTable) -> Vec<Wall> {
+    specs
         .iter()
         .enumerate()
-        .map(|(k, w)| match w {
-            WallSpec::Plane {
-                point,
-                normal,
-                material,
-                velocity,
-                angular_velocity,
-                name,
-            } => {
-                let n = V3::from(*normal).normalize();
-                Wall {
-                    name: name.clone().unwrap_or_else(|| format!("wall{k}")),
-                    shape: Shape::Plane(Plane {
-                        point: V3::from(*point),
-                        normal: n,
-                    }),
-                    material: mats.index(material).expect("validated") as u16,
-                    velocity: velocity.map(V3::from).unwrap_or_else(V3::zeros),
-                    omega: n * angular_velocity.unwrap_or(0.0),
-                }
-            }
-            WallSpec::Cylinder {
-                axis,
-                centre,
-                radius,
-                min,
-                max,
-                side,
-                material,
-                velocity,
-                angular_velocity,
-                name,
-            } => {
-                let a = axis.index();
-                let mut e = V3::zeros();
-                e[a] = 1.0;
-                Wall {
-                    name: name.clone().unwrap_or_else(|| format!("wall{k}")),
-                    shape: Shape::Cylinder(Cylinder {
-                        axis: a,
-                        centre: *centre,
-                        radius: *radius,
-                        min: *min,
-                        max: *max,
-                        inside: *side == CylinderSide::Inside,
-                    }),
-                    material: mats.index(material).expect("validated") as u16,
-                    velocity: velocity.map(V3::from).unwrap_or_else(V3::zeros),
-                    omega: e * angular_velocity.unwrap_or(0.0),
-                }
+        .map(|(k, spec)| {
+            let c = spec.common();
+            let shape = spec.shape();
+            let axis = shape.get().spin_axis();
+            Wall {
+                name: c.name.map_or_else(|| format!("wall{k}"), str::to_string),
+                material: mats.index(c.material).expect("validated") as u16,
+                velocity: c.velocity.map(V3::from).unwrap_or_else(V3::zeros),
+                omega: axis * c.angular_velocity.unwrap_or(0.0),
+                shape,
             }
         })
         .collect()

@@ -1,12 +1,27 @@
-//! The case input `DEM/dem.json`: SI units, unknown fields rejected, every error naming the
-//! file, the JSON path of the field, the bad value and what was expected.
+//! The case schema: the input `DEM/dem.json` as one `Config` aggregating each model's spec
+//! (each spec type lives beside its model in `dem/` or `coupling/` and is re-exported here),
+//! validated once here (cross-field checks: names that must exist, regions inside the
+//! domain, coupling against dt), then turned into the DEM's objects (`build`). SI units,
+//! unknown fields rejected, every error naming the file, the JSON path of the field, the bad
+//! value and what was expected.
+//!
+//! May import: `dem`, `coupling` (their spec types); nothing in `dem` imports this module.
+
+pub mod build;
 
 use anyhow::{anyhow, bail, Context, Result};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-pub type Vec3 = [f64; 3];
+pub use crate::dem::contact::{ContactSpec, HertzMindlinSpec, HookeSpec, RollingSpec};
+pub use crate::dem::insertion::{
+    region_bounds, Distribution, Insertion, Region, SizeSpec, TemplateSpec as Template,
+};
+pub use crate::dem::materials::{Material, PairOverride};
+pub use crate::dem::neighbours::NeighbourSpec;
+pub use crate::dem::spec::{non_negative, positive, restitution, Axis, Vec3};
+pub use crate::dem::walls::{CylinderSide, CylinderSpec, PlaneSpec, WallSpec};
 
 /// The whole DEM input.
 #[derive(Debug, Clone, Deserialize)]
@@ -75,278 +90,6 @@ pub struct Domain {
     pub max: Vec3,
     #[serde(default)]
     pub periodic: [bool; 3],
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Material {
-    /// Young's modulus E [Pa].
-    pub youngs_modulus: f64,
-    /// Poisson ratio nu [-].
-    pub poisson_ratio: f64,
-    /// Coefficient of normal restitution e in (0, 1].
-    pub restitution: f64,
-    /// Coulomb sliding friction mu.
-    pub friction: f64,
-    /// Rolling friction coefficient mu_r (used only when a rolling model is configured).
-    #[serde(default)]
-    pub rolling_friction: f64,
-    /// Density [kg/m^3] (walls may leave it out).
-    #[serde(default)]
-    pub density: Option<f64>,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PairOverride {
-    pub materials: [String; 2],
-    #[serde(default)]
-    pub restitution: Option<f64>,
-    #[serde(default)]
-    pub friction: Option<f64>,
-    #[serde(default)]
-    pub rolling_friction: Option<f64>,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Template {
-    pub material: String,
-    /// A fixed radius [m] ...
-    #[serde(default)]
-    pub radius: Option<f64>,
-    /// ... or a size distribution.
-    #[serde(default)]
-    pub distribution: Option<Distribution>,
-}
-
-impl Template {
-    /// The size as one value (validated: exactly one of radius or distribution).
-    pub fn size(&self) -> SizeSpec {
-        match (&self.radius, &self.distribution) {
-            (Some(r), _) => SizeSpec::Radius { radius: *r },
-            (None, Some(d)) => SizeSpec::Distribution {
-                distribution: d.clone(),
-            },
-            (None, None) => SizeSpec::Radius { radius: 0.0 },
-        }
-    }
-}
-
-/// A fixed radius or a size distribution.
-#[derive(Debug, Clone)]
-pub enum SizeSpec {
-    Radius { radius: f64 },
-    Distribution { distribution: Distribution },
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(tag = "type", rename_all = "camelCase", deny_unknown_fields)]
-pub enum Distribution {
-    /// Radius uniform in [min, max].
-    Uniform { min: f64, max: f64 },
-    /// Normal radius, truncated to [mean - 3 sd, mean + 3 sd] and to positive values.
-    Normal { mean: f64, std_dev: f64 },
-    /// Discrete radii with their mass fractions (LIGGGHTS' fix particledistribution/discrete).
-    Discrete {
-        radii: Vec<f64>,
-        mass_fractions: Vec<f64>,
-    },
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(tag = "type", rename_all = "camelCase", deny_unknown_fields)]
-pub enum Region {
-    Box {
-        min: Vec3,
-        max: Vec3,
-    },
-    Cylinder {
-        axis: Axis,
-        centre: [f64; 2],
-        radius: f64,
-        min: f64,
-        max: f64,
-    },
-}
-
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum Axis {
-    X,
-    Y,
-    Z,
-}
-
-impl Axis {
-    pub fn index(self) -> usize {
-        match self {
-            Axis::X => 0,
-            Axis::Y => 1,
-            Axis::Z => 2,
-        }
-    }
-
-    /// The two other axes in increasing order: the coordinates of a cylinder's `centre`.
-    pub fn others(self) -> (usize, usize) {
-        match self {
-            Axis::X => (1, 2),
-            Axis::Y => (0, 2),
-            Axis::Z => (0, 1),
-        }
-    }
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(tag = "type", rename_all = "camelCase", deny_unknown_fields)]
-pub enum Insertion {
-    /// Random non-overlapping packing at t = 0 of a count or a solid volume fraction.
-    Pack {
-        template: String,
-        region: Region,
-        #[serde(default)]
-        count: Option<usize>,
-        #[serde(default)]
-        volume_fraction: Option<f64>,
-        #[serde(default)]
-        velocity: Option<Vec3>,
-        #[serde(default = "default_seed")]
-        seed: u64,
-    },
-    /// A simple cubic lattice with the given spacing filling the region (reproducible starts,
-    /// e.g. for benchmarks against other codes).
-    Lattice {
-        template: String,
-        region: Region,
-        spacing: f64,
-        #[serde(default)]
-        count: Option<usize>,
-        #[serde(default)]
-        velocity: Option<Vec3>,
-    },
-    /// Insertion at a rate over a time window, at random non-overlapping positions.
-    Rate {
-        template: String,
-        region: Region,
-        #[serde(default)]
-        particles_per_second: Option<f64>,
-        #[serde(default)]
-        kg_per_second: Option<f64>,
-        start: f64,
-        end: f64,
-        #[serde(default)]
-        velocity: Option<Vec3>,
-        #[serde(default = "default_seed")]
-        seed: u64,
-    },
-}
-
-fn default_seed() -> u64 {
-    12345
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(tag = "type", rename_all = "camelCase", deny_unknown_fields)]
-pub enum WallSpec {
-    /// An infinite plane through `point`; `normal` points to the side where particles live.
-    Plane {
-        point: Vec3,
-        normal: Vec3,
-        material: String,
-        /// Translation velocity of the plane [m/s].
-        #[serde(default)]
-        velocity: Option<Vec3>,
-        /// Spin of the surface about the normal through `point` [rad/s] (a turntable).
-        #[serde(default)]
-        angular_velocity: Option<f64>,
-        #[serde(default)]
-        name: Option<String>,
-    },
-    /// A finite axis-aligned cylinder; particles on the `side` given (inside or outside).
-    Cylinder {
-        axis: Axis,
-        centre: [f64; 2],
-        radius: f64,
-        min: f64,
-        max: f64,
-        side: CylinderSide,
-        material: String,
-        #[serde(default)]
-        velocity: Option<Vec3>,
-        /// Spin of the surface about the axis [rad/s] (a rotating drum).
-        #[serde(default)]
-        angular_velocity: Option<f64>,
-        #[serde(default)]
-        name: Option<String>,
-    },
-}
-
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum CylinderSide {
-    Inside,
-    Outside,
-}
-
-/// The normal/tangential contact law.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(tag = "model", deny_unknown_fields)]
-pub enum ContactSpec {
-    /// Hertz normal, Mindlin tangential, restitution-based damping (LIGGGHTS hertz/tangential_history).
-    #[serde(rename = "hertzMindlin")]
-    HertzMindlin {},
-    /// Linear spring-dashpot with tangential history.
-    #[serde(rename = "hooke")]
-    Hooke {
-        /// Normal stiffness [N/m].
-        kn: f64,
-        /// Tangential stiffness [N/m]; default 2/7 kn.
-        #[serde(default)]
-        kt: Option<f64>,
-        /// Normal damping rate [1/s] (force = m* gamma_n v_n, LAMMPS convention); default:
-        /// from the materials' restitution.
-        #[serde(default)]
-        gamma_n: Option<f64>,
-        /// Tangential damping rate [1/s]; default gamma_n / 2.
-        #[serde(default)]
-        gamma_t: Option<f64>,
-    },
-}
-
-/// Rolling resistance.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(tag = "model", deny_unknown_fields)]
-pub enum RollingSpec {
-    /// Constant directional torque: M = -mu_r R* |Fn| w_rel/|w_rel|.
-    #[serde(rename = "cdt")]
-    Cdt {},
-    /// Elastic-plastic spring-dashpot (Ai et al. 2011).
-    #[serde(rename = "epsd")]
-    Epsd {
-        /// Viscous damping ratio of the rolling dashpot (0: none).
-        #[serde(default)]
-        damping_ratio: f64,
-    },
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NeighbourSpec {
-    /// Verlet skin as a fraction of the largest particle diameter.
-    #[serde(default = "default_skin")]
-    pub skin: f64,
-}
-
-impl Default for NeighbourSpec {
-    fn default() -> Self {
-        NeighbourSpec {
-            skin: default_skin(),
-        }
-    }
-}
-
-fn default_skin() -> f64 {
-    0.3
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -600,54 +343,12 @@ impl Config {
         }
         for (i, w) in self.walls.iter().enumerate() {
             let p = format!("walls[{i}]");
-            match w {
-                WallSpec::Plane {
-                    normal, material, ..
-                } => {
-                    self.material_exists(&format!("{p}.material"), material)?;
-                    let n = (normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2])
-                        .sqrt();
-                    if !(n > 0.0) || !n.is_finite() {
-                        bail!("at `{p}.normal`: {normal:?}: expected a non-zero vector");
-                    }
-                }
-                WallSpec::Cylinder {
-                    radius,
-                    min,
-                    max,
-                    material,
-                    ..
-                } => {
-                    self.material_exists(&format!("{p}.material"), material)?;
-                    positive(&format!("{p}.radius"), *radius)?;
-                    if !(max > min) {
-                        bail!("at `{p}.max`: {max}: expected a value above min = {min}");
-                    }
-                }
-            }
+            self.material_exists(&format!("{p}.material"), w.common().material)?;
+            w.validate(&p)?;
         }
-        match &self.contact {
-            ContactSpec::HertzMindlin {} => {}
-            ContactSpec::Hooke {
-                kn,
-                kt,
-                gamma_n,
-                gamma_t,
-            } => {
-                positive("contact.kn", *kn)?;
-                if let Some(kt) = kt {
-                    non_negative("contact.kt", *kt)?;
-                }
-                if let Some(g) = gamma_n {
-                    non_negative("contact.gamma_n", *g)?;
-                }
-                if let Some(g) = gamma_t {
-                    non_negative("contact.gamma_t", *g)?;
-                }
-            }
-        }
-        if let Some(RollingSpec::Epsd { damping_ratio }) = &self.rolling {
-            non_negative("rolling.damping_ratio", *damping_ratio)?;
+        self.contact.validate()?;
+        if let Some(r) = &self.rolling {
+            r.validate()?;
         }
         positive("dt", self.dt)?;
         positive("end_time", self.end_time)?;
@@ -739,52 +440,3 @@ impl Config {
     }
 }
 
-/// Axis-aligned bounds of a region.
-pub fn region_bounds(r: &Region) -> (Vec3, Vec3) {
-    match r {
-        Region::Box { min, max } => (*min, *max),
-        Region::Cylinder {
-            axis,
-            centre,
-            radius,
-            min,
-            max,
-        } => {
-            let a = axis.index();
-            let (u, v) = axis.others();
-            let mut lo = [0.0; 3];
-            let mut hi = [0.0; 3];
-            lo[a] = *min;
-            hi[a] = *max;
-            lo[u] = centre[0] - radius;
-            hi[u] = centre[0] + radius;
-            lo[v] = centre[1] - radius;
-            hi[v] = centre[1] + radius;
-            (lo, hi)
-        }
-    }
-}
-
-fn positive(path: &str, v: f64) -> Result<()> {
-    if v > 0.0 && v.is_finite() {
-        Ok(())
-    } else {
-        bail!("at `{path}`: {v}: expected a positive number")
-    }
-}
-
-fn non_negative(path: &str, v: f64) -> Result<()> {
-    if v >= 0.0 && v.is_finite() {
-        Ok(())
-    } else {
-        bail!("at `{path}`: {v}: expected a number >= 0")
-    }
-}
-
-fn restitution(path: &str, e: f64) -> Result<()> {
-    if e > 0.0 && e <= 1.0 {
-        Ok(())
-    } else {
-        bail!("at `{path}`: {e}: expected a coefficient of restitution in (0, 1]")
-    }
-}

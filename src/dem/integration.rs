@@ -1,0 +1,205 @@
+//! Integration: velocity Verlet for translation and rotation of spheres, with drag from an
+//! external provider (the fluid) integrated exactly in every half kick.
+//!
+//! ```text
+//! v(t+dt/2) = v(t) + dt/2 F(t)/m,    w(t+dt/2) = w(t) + dt/2 T(t)/I
+//! x(t+dt)   = x(t) + dt v(t+dt/2)
+//! v(t+dt)   = v(t+dt/2) + dt/2 F(t+dt)/m,   w likewise
+//! ```
+//! With implicit drag beta (u_f - v) (beta, u_f frozen between updates of the provider; F the
+//! other forces; h = beta dt / m), each half kick is the exact solution of the frozen ODE:
+//! ```text
+//! m du/dt = beta (u_f - u) + F
+//! u(dt)  = u + (u_f - u) (1 - e^-h) + (F dt / m) phi1(h)
+//! x(dt)  = x + u dt + (u_f - u) dt h phi2(h) + (F dt^2 / m) phi2(h)
+//! J_drag = beta dt [(u_f - u) phi1(h) - (F dt / m) phi2(h)]      (drag impulse over dt)
+//! phi1(h) = (1 - e^-h) / h,   phi2(h) = (h - 1 + e^-h) / h^2
+//! ```
+//! Exact at any dt (unconditionally stable: |e^-h| < 1); it reduces to u + F dt / m at beta = 0.
+//! The drag impulses of the half kicks are summed per particle (`ImplicitDrag::impulse`), so a
+//! provider can hand the fluid exactly the momentum the particles took over its interval.
+//!
+//! May import: `dem::particles`, `dem::state`, nalgebra, rayon.
+
+use crate::dem::particles::{Particles, V3};
+use crate::dem::state::Prop;
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+/// Particles per rayon task.
+pub const CHUNK: usize = 1024;
+
+/// One exact step of the drag ODE: new velocity, displacement over the step, drag impulse.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DragStep {
+    /// Particle velocity at the end of the step [m/s].
+    pub velocity: Vector3<f64>,
+    /// Displacement over the step [m].
+    pub displacement: Vector3<f64>,
+    /// Impulse of the drag alone over the step [N s].
+    pub drag_impulse: Vector3<f64>,
+}
+
+/// phi1(h) = (1 - e^-h)/h, evaluated without cancellation; 1 at h = 0.
+pub fn phi1(h: f64) -> f64 {
+    if h.abs() < 1e-8 {
+        1.0 - h / 2.0
+    } else {
+        -(-h).exp_m1() / h
+    }
+}
+
+/// phi2(h) = (h - 1 + e^-h)/h^2, by its series at small h where the formula cancels; 1/2 at 0.
+pub fn phi2(h: f64) -> f64 {
+    if h.abs() < 1e-2 {
+        // Series to h^4: the next term is h^5/5040, below 2e-15 here.
+        1.0 / 2.0 - h / 6.0 + h * h / 24.0 - h * h * h / 120.0 + h * h * h * h / 720.0
+    } else {
+        (h + (-h).exp_m1()) / (h * h)
+    }
+}
+
+/// Advances a particle over `dt` under drag `beta (u_f - u_p)` and a constant `other` force,
+/// exactly.
+pub fn exponential_step(
+    u_p: Vector3<f64>,
+    u_f: Vector3<f64>,
+    beta: f64,
+    mass: f64,
+    other: Vector3<f64>,
+    dt: f64,
+) -> DragStep {
+    // relative slip and the step in units of the relaxation time
+    let slip = u_f - u_p;
+    let h = beta * dt / mass;
+    let (p1, p2) = (phi1(h), phi2(h));
+    // free acceleration over the step, F dt / m
+    let a_dt = other * (dt / mass);
+    DragStep {
+        velocity: u_p + slip * (h * p1) + a_dt * p1,
+        displacement: u_p * dt + slip * (dt * h * p2) + a_dt * (dt * p2),
+        drag_impulse: (slip * p1 - a_dt * p2) * (beta * dt),
+    }
+}
+
+
+/// Per particle drag coefficient beta [kg/s] and fluid velocity, for drag integrated exactly
+/// in each half kick (fine particles whose relaxation time m/beta is short).
+pub type Drag<'a> = Option<(&'a [f64], &'a [V3])>;
+
+/// Translational half kick: v += h F/m, or with drag beta (u_f - v) on top of F, the exact
+/// solution of m dv/dt = F + beta (u_f - v) over h (stable for any h), its drag impulse added
+/// to `impulse`.
+#[inline(always)]
+pub fn kick(v: &mut V3, f: &V3, im: f64, h: f64, drag: Drag, i: usize, impulse: Option<&mut V3>) {
+    match drag {
+        Some((beta, uf)) if beta[i] > 0.0 => {
+            let s = exponential_step(*v, uf[i], beta[i], 1.0 / im, *f, h);
+            *v = s.velocity;
+            if let Some(j) = impulse {
+                *j += s.drag_impulse;
+            }
+        }
+        _ => *v += f * (h * im),
+    }
+}
+
+/// Verlet for particle i: `kicks` half kicks v += h F/m, w += h T/I (2: the end of the last
+/// step, then the start of this one, with the same forces; 1: one of them), then, if `drift`,
+/// x += dt v. Returns |x - x0|^2 after.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn verlet_one(
+    x: &mut V3,
+    v: &mut V3,
+    w: &mut V3,
+    f: &V3,
+    t: &V3,
+    im: f64,
+    ii: f64,
+    h: f64,
+    drag: Drag,
+    i: usize,
+    mut impulse: Option<&mut V3>,
+    kicks: u32,
+    drift: bool,
+    x0: &V3,
+) -> f64 {
+    for _ in 0..kicks {
+        kick(v, f, im, h, drag, i, impulse.as_deref_mut());
+        *w += t * (h * ii);
+    }
+    if drift {
+        *x += *v * (2.0 * h);
+        (*x - x0).norm_squared()
+    } else {
+        0.0
+    }
+}
+
+/// The registered columns of implicit drag: coefficient, fluid velocity and the drag impulse
+/// summed over the half kicks since the provider last took it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ImplicitDrag {
+    /// Drag coefficient beta [kg/s] (drag = beta (u_f - v)).
+    pub beta: Prop<f64>,
+    /// Fluid velocity seen by the particle [m/s].
+    pub fluid_velocity: Prop<V3>,
+    /// Drag impulse since the last take [N s].
+    pub impulse: Prop<V3>,
+}
+
+/// The opening half kick and drift of a step (the first of a call to `advance`); returns
+/// whether some particle is now more than half the skin (`lim2` = (skin/2)^2) from where it
+/// was at the last build `x0`.
+pub fn kick_drift(
+    p: &mut Particles,
+    dt: f64,
+    drag_ids: Option<ImplicitDrag>,
+    x0: &[V3],
+    lim2: f64,
+) -> bool {
+    let h = 0.5 * dt;
+    let mut no_impulse: Vec<V3> = Vec::new();
+    let (impulse, drag): (&mut [V3], Drag) = match drag_ids {
+        Some(d) => {
+            let (j, view) = p.props.split_mut(d.impulse);
+            (j, Some((view.get(d.beta), view.get(d.fluid_velocity))))
+        }
+        None => (&mut no_impulse[..], None),
+    };
+    let with_impulse = drag.is_some();
+    let have_x0 = x0.len() == p.x.len();
+    let zero = V3::zeros();
+    let mut imp_chunks: Vec<&mut [V3]> = if with_impulse {
+        impulse.chunks_mut(CHUNK).collect()
+    } else {
+        Vec::new()
+    };
+    imp_chunks.resize_with(p.x.len().div_ceil(CHUNK), || &mut []);
+    p.x.par_chunks_mut(CHUNK)
+        .zip(p.v.par_chunks_mut(CHUNK))
+        .zip(p.w.par_chunks_mut(CHUNK))
+        .zip(p.f.par_chunks(CHUNK))
+        .zip(p.t.par_chunks(CHUNK))
+        .zip(p.inv_mass.par_chunks(CHUNK))
+        .zip(p.inv_inertia.par_chunks(CHUNK))
+        .zip(imp_chunks.par_iter_mut())
+        .enumerate()
+        .map(|(c, (((((((x, v), w), f), t), im), ii), jc))| {
+            let base = c * CHUNK;
+            let mut far = !have_x0;
+            for k in 0..x.len() {
+                let i = base + k;
+                let r0 = if have_x0 { &x0[i] } else { &zero };
+                let j = if jc.is_empty() { None } else { Some(&mut jc[k]) };
+                let d2 = verlet_one(
+                    &mut x[k], &mut v[k], &mut w[k], &f[k], &t[k], im[k], ii[k], h, drag, i, j,
+                    1, true, r0,
+                );
+                far |= have_x0 && d2 > lim2;
+            }
+            far
+        })
+        .reduce(|| false, |a, b| a || b)
+}

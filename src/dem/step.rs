@@ -1,0 +1,193 @@
+//! The DEM time step as the algorithm, stage by stage (`Simulation::step_once`):
+//!
+//! 1. walls move (prescribed translation over dt);
+//! 2. insertion (particles due by now);
+//! 3. neighbours (rebuilt when a particle moved more than skin/2 or particles were added; the
+//!    wall-contact list is relisted with it);
+//! 4. forces: body (gravity), walls, pairs and external providers (the fluid);
+//! 5. integration: the closing half kick of this step and the opening half kick and drift of
+//!    the next (velocity Verlet, `integration.rs`).
+//!
+//! Stages 4 and 5 run fused in one pass of the thread team (`forces.rs`, `team.rs`): the
+//! particles are visited once per step. The stage timers carry the stage names.
+
+use crate::dem::contact::{ContactLaw, RollingLaw};
+use crate::dem::forces::{all_forces, After, ForceEnv};
+use crate::dem::integration::kick_drift;
+use crate::dem::sim::{with_models, Simulation};
+use anyhow::Result;
+use std::time::Instant;
+
+/// Stage timer names, in the order of the step.
+pub const WALLS_MOVE: &str = "walls move";
+pub const INSERTION: &str = "insertion";
+pub const NEIGHBOURS: &str = "neighbours";
+pub const FORCES_BODY_WALLS: &str = "forces: body+walls+external";
+pub const FORCES_PAIRS: &str = "forces: pair contacts";
+pub const INTEGRATION: &str = "integration";
+
+impl Simulation {
+    /// Advances `n` steps. The models are matched here, once; the loop below is monomorphic.
+    pub fn advance(&mut self, n: u64) -> Result<()> {
+        let (c, r) = (self.contact, self.rolling);
+        self.in_pool(|s| with_models!(c, r, |c, r| s.advance_with(c, r, n)))
+    }
+
+    /// Rebuilds the neighbour list and recomputes all forces at the current state (after a
+    /// restart or a change of state from outside).
+    pub fn refresh_forces(&mut self) -> Result<()> {
+        let t0 = Instant::now();
+        self.rebuild()?;
+        self.timers.add(NEIGHBOURS, t0.elapsed());
+        let (c, r) = (self.contact, self.rolling);
+        with_models!(c, r, |c, r| {
+            _ = self.forces(c, r, After::Nothing)
+        });
+        Ok(())
+    }
+
+    fn advance_with<C: ContactLaw, R: RollingLaw>(
+        &mut self,
+        law: &C,
+        roll: &R,
+        n: u64,
+    ) -> Result<()> {
+        if n == 0 {
+            return Ok(());
+        }
+        // The opening half kick and drift of the first step; every later one rides with the
+        // force evaluation of the step before (the same operations in the same order as two
+        // passes); the last step of a call only closes, so the state between calls is complete.
+        let (dt, lim2) = (self.dt, 0.25 * self.nbr.skin * self.nbr.skin);
+        let drag = self.external.and_then(|e| e.implicit_drag);
+        let mut moved = self.timers.time(INTEGRATION, || {
+            kick_drift(&mut self.particles, dt, drag, &self.nbr.x0, lim2)
+        });
+        for s in 0..n {
+            moved = self.step_once(law, roll, moved, s + 1 == n)?;
+        }
+        Ok(())
+    }
+
+    /// One time step, stage by stage; `moved`: the last drift took some particle more than
+    /// half the skin from its position at the last build. Returns the same for this step's
+    /// drift (false on the `last` step of a call, which does not drift).
+    fn step_once<C: ContactLaw, R: RollingLaw>(
+        &mut self,
+        law: &C,
+        roll: &R,
+        moved: bool,
+        last: bool,
+    ) -> Result<bool> {
+        self.walls_move();
+        let inserted = self.insertion()?;
+        self.neighbours(inserted > 0 || moved)?;
+        let lim2 = 0.25 * self.nbr.skin * self.nbr.skin;
+        let then = if last {
+            After::HalfKick
+        } else {
+            After::KickDrift { lim2 }
+        };
+        // forces (body, walls, pairs, external providers), then integration, in one pass
+        let moved = self.forces(law, roll, then);
+        self.wall_load_steps += 1;
+        Ok(moved)
+    }
+
+    /// Stage 1: the clock advances, the walls move.
+    fn walls_move(&mut self) {
+        let t0 = Instant::now();
+        for w in &mut self.walls {
+            w.advance(self.dt);
+        }
+        self.step += 1;
+        self.time = self.step as f64 * self.dt;
+        self.timers.add(WALLS_MOVE, t0.elapsed());
+    }
+
+    /// Stage 2: the insertions due by now; returns the number of particles inserted.
+    fn insertion(&mut self) -> Result<usize> {
+        let t0 = Instant::now();
+        let n = self.insert_due();
+        self.timers.add(INSERTION, t0.elapsed());
+        n
+    }
+
+    /// Stage 3: the neighbour and wall-contact lists, rebuilt when `due` (or never built).
+    fn neighbours(&mut self, due: bool) -> Result<()> {
+        let t0 = Instant::now();
+        if due || self.nbr.builds == 0 {
+            self.rebuild()?;
+        }
+        self.timers.add(NEIGHBOURS, t0.elapsed());
+        Ok(())
+    }
+
+    pub(crate) fn insert_due(&mut self) -> Result<usize> {
+        if self.inserted_all {
+            return Ok(0);
+        }
+        let mut n = 0;
+        for (k, ins) in self.inserters.iter_mut().enumerate() {
+            n += ins.insert_due(
+                k,
+                self.time,
+                self.dt,
+                &mut self.particles,
+                &self.templates,
+                &self.walls,
+            )?;
+        }
+        // a bed built from many insertions should not pay for them every step after
+        self.inserted_all = self.inserters.iter().all(|ins| ins.done);
+        Ok(n)
+    }
+
+    /// The neighbour build (sorting the particles by cell), then the wall-contact list at the
+    /// same positions, its springs carried by (particle, element).
+    pub(crate) fn rebuild(&mut self) -> Result<()> {
+        let (removed, order) = self.nbr.build(&mut self.particles, &self.domain)?;
+        self.removed += removed as u64;
+        self.wall_contacts.rebuild(
+            Some(&order),
+            &self.nbr.x0,
+            &self.particles.radius,
+            &self.walls,
+            self.nbr.skin,
+        );
+        Ok(())
+    }
+
+    /// Stages 4 and 5: body, external, wall and pair forces at the current state, then what
+    /// `then` says; returns whether the drift (if any) moved some particle more than half the
+    /// skin since the last neighbour build.
+    fn forces<C: ContactLaw, R: RollingLaw>(&mut self, law: &C, roll: &R, then: After) -> bool {
+        let env = ForceEnv {
+            gravity: self.gravity,
+            external: self.external.map(|e| e.force),
+            walls: &self.walls,
+            mats: &self.materials,
+            dom: &self.domain,
+            dt: self.dt,
+            drag: self.external.and_then(|e| e.implicit_drag),
+        };
+        let t = all_forces(
+            &mut self.nbr,
+            &mut self.wall_contacts,
+            &mut self.particles,
+            &env,
+            law,
+            roll,
+            then,
+        );
+        if !matches!(then, After::Nothing) {
+            for (s, f) in self.wall_load_sum.iter_mut().zip(&t.wall_load) {
+                *s += f;
+            }
+        }
+        self.timers.add(FORCES_BODY_WALLS, t.body_walls);
+        self.timers.add(FORCES_PAIRS, t.contacts);
+        self.timers.add(INTEGRATION, t.integration);
+        t.moved
+    }
+}
