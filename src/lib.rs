@@ -2,8 +2,10 @@
 //! with OpenFOAM.
 //!
 //! Layout mirrors the physics: `dem` (particles, contacts, walls, insertion, neighbours,
-//! integration), `coupling` (fluid mesh, locating, voidage, fluid forces, averaging, the MPI
-//! link), `io` (case input, VTK output, restart files).
+//! integration; imports neither of the next two), `coupling` (fluid mesh, locating, voidage,
+//! fluid forces, averaging, the MPI link; drives the DEM through its public API), `case` (the
+//! input schema: aggregates the models' specs, validates, builds the DEM's objects), `io`
+//! (VTK output, restart files, progress), `run` (a DEM-only run's schedule).
 
 pub mod case;
 pub mod coupling;

@@ -1,4 +1,16 @@
 //! The DEM engine: spheres, contact models, walls, insertion, neighbour search, integration.
+//!
+//! What lives where: `state` (the per-particle column registry) and `particles` (the core
+//! columns); `step` (the time step, stage by stage), `forces` (the fused force evaluation run
+//! by the thread team of `team`), `integration` (Verlet kicks, exact drag step); `contact/`
+//! (one file per contact or rolling law, registered in `contact_laws!`/`rolling_laws!`),
+//! `walls/` (one file per shape, registered in `wall_shapes!`; the particle-wall contact list),
+//! `neighbours` (cells, Verlet list, reorder), `insertion`, `materials`, `timestep` (limits),
+//! `sim` (a run's state and how it is built from a `Setup`), `spec` (what model specs share).
+//!
+//! May import: std, nalgebra, rayon, serde (each model's input spec is declared beside it),
+//! anyhow, `crate::timers`. Never `crate::coupling` or `crate::case`: outside forces come in as
+//! registered columns (`sim::ExternalForces`), the case schema builds a `sim::Setup`.
 
 pub mod contact;
 pub mod insertion;

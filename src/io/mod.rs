@@ -1,4 +1,7 @@
-//! Input and output: the case's JSON input, VTK output, restart files, progress lines.
+//! Output and persistence: VTK files, restart files, progress lines. (The case's JSON input
+//! is the schema in `crate::case`.)
+//!
+//! May import: `dem` (the state it writes and reads back: particles' columns, walls, lists).
 
 pub mod progress;
 pub mod restart;
