@@ -12,13 +12,10 @@
 //! pressure-gradient share (10 phi/eps^2 is eps times Carman-Kozeny): model-A drag.
 
 use super::{Drag, DragLaw};
+use crate::formulas::particle_reynolds;
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 
-/// Reynolds number on the superficial slip and the diameter, Re = eps d |u_r| / nu.
-pub fn reynolds(d: f64, nu: f64, eps: f64, slip: f64) -> f64 {
-    eps * d * slip / nu
-}
 
 /// Beetstra's normalised drag F(phi, Re).
 pub fn normalised_force(phi: f64, re: f64) -> f64 {
@@ -32,7 +29,7 @@ pub fn normalised_force(phi: f64, re: f64) -> f64 {
 
 /// beta [kg/s] with f_d = beta u_r: 3 pi mu d eps F.
 pub fn beta(d: f64, rho_f: f64, nu: f64, eps: f64, slip: f64) -> f64 {
-    let re = reynolds(d, nu, eps, slip);
+    let re = particle_reynolds(d, nu, eps, slip);
     3.0 * PI * rho_f * nu * d * eps * normalised_force(1.0 - eps, re)
 }
 

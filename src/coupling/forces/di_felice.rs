@@ -11,13 +11,10 @@
 //! that superficial |U| U, hence eps^(2-chi) here. This is the model-A drag (see `forces`).
 
 use super::{Drag, DragLaw};
+use crate::formulas::particle_reynolds;
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 
-/// Particle Reynolds number on the superficial slip, Re = eps d |u_r| / nu.
-pub fn reynolds(d: f64, nu: f64, eps: f64, slip: f64) -> f64 {
-    eps * d * slip / nu
-}
 
 /// Dallavalle's single-sphere drag coefficient, Cd = (0.63 + 4.8/sqrt(Re))^2.
 pub fn drag_coefficient(re: f64) -> f64 {
@@ -31,7 +28,7 @@ pub fn chi(re: f64) -> f64 {
 
 /// beta [kg/s] with f_d = beta u_r: (pi/8) rho_f d^2 eps^(2-chi) Cd |u_r|.
 pub fn beta(d: f64, rho_f: f64, nu: f64, eps: f64, slip: f64) -> f64 {
-    let re = reynolds(d, nu, eps, slip);
+    let re = particle_reynolds(d, nu, eps, slip);
     // Cd |u_r| written as a square so it stays finite as |u_r| -> 0 (Cd ~ 23/Re there).
     let cd_slip = (0.63 * slip.sqrt() + 4.8 * (nu / (eps * d)).sqrt()).powi(2);
     PI / 8.0 * rho_f * d * d * eps.powf(2.0 - chi(re)) * cd_slip

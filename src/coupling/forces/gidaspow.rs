@@ -13,16 +13,12 @@
 //! 0.8^-1.65) = 1.153 at eps = 0.8 (see tests/forces_drag.rs, which measures it).
 
 use super::{Drag, DragLaw};
+use crate::formulas::{particle_reynolds, sphere_volume};
 use nalgebra::Vector3;
-use std::f64::consts::PI;
 
 /// Fluid fraction at which Gidaspow switches from Ergun to Wen-Yu.
 pub const SWITCH_EPS: f64 = 0.8;
 
-/// Reynolds number on the superficial slip, Re = eps d |u_r| / nu.
-pub fn reynolds(d: f64, nu: f64, eps: f64, slip: f64) -> f64 {
-    eps * d * slip / nu
-}
 
 /// Wen-Yu drag coefficient, 24/Re (1 + 0.15 Re^0.687) below Re 1000, 0.44 above.
 pub fn wen_yu_drag_coefficient(re: f64) -> f64 {
@@ -36,14 +32,14 @@ pub fn wen_yu_drag_coefficient(re: f64) -> f64 {
 /// Ergun's per-particle beta [kg/s]: (150 phi mu / (eps d^2) + 1.75 rho_f |u_r| / d) V_p.
 pub fn ergun_beta(d: f64, rho_f: f64, nu: f64, eps: f64, slip: f64) -> f64 {
     let phi = 1.0 - eps;
-    let vp = PI / 6.0 * d * d * d;
+    let vp = sphere_volume(0.5 * d);
     (150.0 * phi * rho_f * nu / (eps * d * d) + 1.75 * rho_f * slip / d) * vp
 }
 
 /// Wen-Yu's per-particle beta [kg/s]: 3/4 Cd rho_f |u_r| eps^-1.65 V_p / d.
 pub fn wen_yu_beta(d: f64, rho_f: f64, nu: f64, eps: f64, slip: f64) -> f64 {
-    let re = reynolds(d, nu, eps, slip);
-    let vp = PI / 6.0 * d * d * d;
+    let re = particle_reynolds(d, nu, eps, slip);
+    let vp = sphere_volume(0.5 * d);
     // Cd |u_r| without the 1/Re so that |u_r| -> 0 stays finite.
     let cd_slip = if re < 1000.0 {
         24.0 * nu / (eps * d) * (1.0 + 0.15 * re.powf(0.687))

@@ -10,6 +10,7 @@
 //! ```
 //! A particle lagging the fluid moves towards the faster fluid. Exchanged with the fluid.
 
+use crate::formulas::sphere_reynolds;
 use nalgebra::Vector3;
 
 /// Mei's ratio of the finite-Re lift to Saffman's, C(Re, b) with b = d |omega| / (2 |u_r|).
@@ -50,7 +51,7 @@ pub fn saffman_mei(
     if s == 0.0 || w == 0.0 {
         return Vector3::zeros();
     }
-    let re = d * s / nu;
+    let re = sphere_reynolds(d, nu, s);
     let b = d * w / (2.0 * s);
     mei_correction(re, b) * saffman(d, rho_f, nu, slip, omega)
 }

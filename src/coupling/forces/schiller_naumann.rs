@@ -9,13 +9,9 @@
 //! A dilute law: eps is accepted and ignored. Model-A drag (see `forces`).
 
 use super::{Drag, DragLaw};
+use crate::formulas::sphere_reynolds;
 use nalgebra::Vector3;
 use std::f64::consts::PI;
-
-/// Particle Reynolds number, Re = d |u_r| / nu.
-pub fn reynolds(d: f64, nu: f64, slip: f64) -> f64 {
-    d * slip / nu
-}
 
 /// Drag coefficient, Cd = max(0.44, 24/Re (1 + 0.15 Re^0.687)).
 pub fn drag_coefficient(re: f64) -> f64 {
@@ -24,7 +20,7 @@ pub fn drag_coefficient(re: f64) -> f64 {
 
 /// beta [kg/s] with f_d = beta u_r: 3 pi mu d (Cd Re / 24), finite as Re -> 0.
 pub fn beta(d: f64, rho_f: f64, nu: f64, _eps: f64, slip: f64) -> f64 {
-    let re = reynolds(d, nu, slip);
+    let re = sphere_reynolds(d, nu, slip);
     // (1/8) Cd rho pi d^2 |u_r| = 3 pi mu d * Cd Re/24; Cd Re/24 has no 1/Re.
     let cd_re_24 = (1.0 + 0.15 * re.powf(0.687)).max(0.44 * re / 24.0);
     3.0 * PI * rho_f * nu * d * cd_re_24
