@@ -167,6 +167,17 @@ fn check(case: PathBuf) -> Result<()> {
             .with_context(|| format!("{}: restart.from", paths.json.display()))?;
         println!("restart: resumes from {}", path.display());
     }
+    if let Some(c) = &cfg.coupling {
+        let lines = foamdem::coupling::case_check::check_case(
+            &paths.case_dir,
+            &paths.json,
+            c.forces.model_type,
+            c.coupling_time,
+        )?;
+        for l in lines {
+            println!("{l}");
+        }
+    }
     for w in lim.warnings() {
         println!("warning: {w}");
     }

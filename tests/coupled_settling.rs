@@ -39,20 +39,25 @@ fn monitor(case: &Path) -> (f64, f64, f64) {
 }
 
 fn settle(law: &str, n: usize) -> (f64, f64) {
-    settle_with(law, n, None)
+    settle_with(law, n, None, "")
 }
 
-/// `coupling`: a coupling interval [s] other than the case's 1e-4 s.
-fn settle_with(law: &str, n: usize, coupling: Option<f64>) -> (f64, f64) {
+/// `coupling`: a coupling interval [s] other than the case's 1e-4 s; `extra`: force models
+/// appended to the case's list (`, {"model": ...}`).
+fn settle_with(law: &str, n: usize, coupling: Option<f64>, extra: &str) -> (f64, f64) {
     let _g = setup();
     let case = copy_case(
         "settling",
-        &format!("{law}-{n}-{}", coupling.unwrap_or(0.0)),
+        &format!("{law}-{n}-{}-{}", coupling.unwrap_or(0.0), extra.len()),
     );
     let json = case.join("DEM/dem.json");
     let mut text = std::fs::read_to_string(&json)
         .unwrap()
-        .replace("\"DiFelice\"", &format!("\"{law}\""));
+        .replace("\"DiFelice\"", &format!("\"{law}\""))
+        .replace(
+            "{ \"model\": \"buoyancy\" } ]",
+            &format!("{{ \"model\": \"buoyancy\" }}{extra} ]"),
+        );
     if let Some(ct) = coupling {
         text = text.replace(
             "\"coupling_time\": 1e-4",
@@ -140,9 +145,67 @@ fn coupling_interval_longer_than_the_relaxation_time_stays_accurate() {
     // drag force held constant over the interval would lag the particle by a whole interval.
     // Drag integrated per DEM step with the exchanged beta and fluid velocity reaches the same
     // terminal velocity.
-    let (v, eps) = settle_with("DiFelice", 1, Some(0.025));
+    let (v, eps) = settle_with("DiFelice", 1, Some(0.025), "");
     let v_ref =
         terminal(|v| di_felice::drag(D, RHO_F, NU, eps, Vector3::new(0.0, 0.0, v)).force[2]);
     eprintln!("DiFelice, exchanges every 0.025 s: terminal slip {v:.6} m/s, root {v_ref:.6} m/s");
     assert!((v - v_ref).abs() / v_ref < 0.005, "{v} vs {v_ref}");
+}
+
+#[test]
+fn lift_runs_coupled_and_vanishes_in_fluid_at_rest() {
+    // The vorticity now arrives from OpenFOAM (protocol 2): a case with Saffman-Mei lift runs,
+    // and in fluid at rest (curl U = 0 to solver tolerance) the terminal velocity is the drag
+    // law's root as without lift.
+    let (v, eps) = settle_with(
+        "DiFelice",
+        1,
+        Some(0.005),
+        r#", { "model": "lift", "correction": "Mei" }"#,
+    );
+    let v_ref =
+        terminal(|v| di_felice::drag(D, RHO_F, NU, eps, Vector3::new(0.0, 0.0, v)).force[2]);
+    eprintln!("DiFelice + lift: terminal slip {v:.6} m/s, root {v_ref:.6} m/s");
+    assert!((v - v_ref).abs() / v_ref < 0.005, "{v} vs {v_ref}");
+}
+
+#[test]
+fn model_type_mismatch_is_refused_by_check_and_by_both_sides() {
+    let _g = setup();
+    let case = copy_case("settling", "model-mismatch");
+    // the DEM's dem.json has modelType "A"
+    set_entry(&case.join("constant/couplingProperties"), "model", "B");
+    sh_ok(&case, "blockMesh > log.blockMesh 2>&1");
+    let c = sh(&case, "\"$FOAMDEM\" check . 2>&1");
+    for needle in [
+        "model type mismatch",
+        "constant/couplingProperties has `model B;`",
+        "DEM/dem.json has `coupling.forces.modelType` \"A\"",
+    ] {
+        assert!(!c.ok && c.log.contains(needle), "check: no `{needle}`:\n{}", c.log);
+    }
+    let r = sh(
+        &case,
+        "timeout -k 5 60 mpirun --oversubscribe -np 1 demPimpleFoam : -np 1 \"$FOAMDEM\" run . \
+         > log.coupled 2>&1; rc=$?; cat log.coupled; exit $rc",
+    );
+    assert!(!r.ok, "the run should fail:\n{}", r.log);
+    assert_ne!(r.code, Some(124), "the run hung until timeout:\n{}", r.log);
+    assert!(
+        r.elapsed < std::time::Duration::from_secs(20),
+        "took {:?}:\n{}",
+        r.elapsed,
+        r.log
+    );
+    for needle in [
+        // the DEM side
+        "foamdem: error: model type mismatch: OpenFOAM's",
+        "constant/couplingProperties has `model B;` but the DEM's",
+        "DEM/dem.json has `coupling.forces.modelType` \"A\"",
+        // the OpenFOAM side
+        "FOAM FATAL ERROR",
+        "couplingProperties has model B but the DEM's coupling.forces.modelType (DEM/dem.json) is A",
+    ] {
+        assert!(r.log.contains(needle), "no `{needle}` in the output:\n{}", r.log);
+    }
 }

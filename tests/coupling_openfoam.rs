@@ -531,9 +531,13 @@ fn protocol_version_mismatch_fails_fast() {
     .unwrap();
     mesh(&case, 2);
     let r = sh(&case, &coupled(2, 60));
+    // the OpenFOAM side speaks the version of this checkout
     assert_fails_fast(
         &r,
-        "foamdem: error: protocol version mismatch: OpenFOAM side speaks 1, DEM side 99",
+        &format!(
+            "foamdem: error: protocol version mismatch: OpenFOAM side speaks {}, DEM side 99",
+            foamdem::coupling::protocol::PROTOCOL_VERSION
+        ),
     );
 }
 

@@ -3,8 +3,9 @@
 
 use foamdem::coupling::forces::{
     di_felice, lift, sphere_volume, CellValue, DragChoice, FluidCells, FluidVelocity, ForceSet,
-    ForcesConfig, ModelType, ParticleForces, ParticleInputs, WeightedCells, OUTSIDE,
+    ForcesConfig, ModelType, ParticleForces, ParticleInputs, OUTSIDE,
 };
+use foamdem::coupling::weights::CellWeights;
 use nalgebra::Vector3;
 
 fn err(json: &str) -> String {
@@ -314,7 +315,7 @@ fn interpolated_fluid_velocity_uses_the_callers_weights() {
     .expect("B interpolated");
     // particle 0 split 0.25 / 0.75 over the two cells, particle 1 all in cell 1, 2 outside
     let (offsets, cells, weights) = ([0usize, 2, 3, 3], [0u32, 1, 1], [0.25, 0.75, 1.0]);
-    let sampler = WeightedCells {
+    let sampler = CellWeights {
         offsets: &offsets,
         cells: &cells,
         weights: &weights,

@@ -27,10 +27,10 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::Deserialize;
 
-use super::forces::sphere_volume;
+pub use super::weights::CellWeights;
+use crate::formulas::sphere_volume;
 
-/// Largest deviation of a particle's weight sum from 1 that is accepted.
-pub const WEIGHT_SUM_TOLERANCE: f64 = 1e-9;
+pub use super::weights::WEIGHT_SUM_TOLERANCE;
 
 fn default_ksl_max() -> f64 {
     1e9
@@ -61,78 +61,6 @@ impl AveragingConfig {
             "averaging.kslMax = {}: expected a finite upper limit > 0 [kg/(m^3 s)]",
             self.ksl_max
         );
-        Ok(())
-    }
-}
-
-/// Per-particle (cell, weight) lists in CSR form: particle p owns `offsets[p]..offsets[p+1]`.
-#[derive(Debug, Clone, Copy)]
-pub struct CellWeights<'a> {
-    /// n_particles + 1 offsets, non-decreasing, last = cells.len().
-    pub offsets: &'a [usize],
-    /// Cell of each entry.
-    pub cells: &'a [u32],
-    /// Weight of each entry; each particle's weights sum to 1.
-    pub weights: &'a [f64],
-}
-
-impl CellWeights<'_> {
-    /// Checks the CSR structure against the particle and cell counts.
-    pub fn check(&self, n_particles: usize, n_cells: usize) -> Result<()> {
-        ensure!(
-            self.offsets.len() == n_particles + 1,
-            "cell weights: offsets has {} entries, expected n_particles + 1 = {}",
-            self.offsets.len(),
-            n_particles + 1
-        );
-        ensure!(
-            self.offsets[0] == 0,
-            "cell weights: offsets[0] = {}, expected 0",
-            self.offsets[0]
-        );
-        ensure!(
-            self.cells.len() == self.weights.len(),
-            "cell weights: {} cells but {} weights, expected equal",
-            self.cells.len(),
-            self.weights.len()
-        );
-        ensure!(
-            self.offsets[n_particles] == self.cells.len(),
-            "cell weights: offsets[{n_particles}] = {}, expected cells.len() = {}",
-            self.offsets[n_particles],
-            self.cells.len()
-        );
-        for p in 0..n_particles {
-            let (a, b) = (self.offsets[p], self.offsets[p + 1]);
-            ensure!(
-                a <= b,
-                "cell weights: offsets[{p}] = {a} > offsets[{}] = {b}, expected non-decreasing",
-                p + 1
-            );
-            if a == b {
-                // a particle outside the mesh has no entries
-                continue;
-            }
-            let mut sum = 0.0;
-            for k in a..b {
-                let (c, w) = (self.cells[k], self.weights[k]);
-                ensure!(
-                    (c as usize) < n_cells,
-                    "cell weights: particle {p} entry {k} cell {c}: the mesh has {n_cells} cells"
-                );
-                ensure!(
-                    w.is_finite() && w >= 0.0,
-                    "cell weights: particle {p} entry {k} weight {w}: expected >= 0"
-                );
-                sum += w;
-            }
-            if (sum - 1.0).abs() > WEIGHT_SUM_TOLERANCE {
-                bail!(
-                    "cell weights: particle {p} weights sum to {sum}, expected 1 within \
-                     {WEIGHT_SUM_TOLERANCE:e}"
-                );
-            }
-        }
         Ok(())
     }
 }

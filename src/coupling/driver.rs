@@ -14,14 +14,18 @@
 //! the coupling interval (or even the DEM step) stay stable and accurate.
 
 use crate::coupling::averaging::{self, AveragingInputs, CellExchange};
+use crate::coupling::dem_api;
 use crate::coupling::forces::{
-    CellValue, FluidCells, FluidVelocity, ForceSet, ParticleForces, ParticleInputs, WeightedCells,
+    CellValue, FluidCells, FluidVelocity, ForceSet, ModelType, ParticleForces, ParticleInputs,
     OUTSIDE,
 };
-use crate::coupling::link::{self, CouplingFields, DemSide, FluidFields, Link, Step};
+use crate::coupling::link::{
+    self, CouplingFields, DemSide, FluidFields, Link, PressureModel, Step,
+};
 use crate::coupling::locate::Locator;
 use crate::coupling::voidage::Voidage;
 use crate::dem::particles::V3;
+use crate::dem::sim::Simulation;
 use crate::dem::walls;
 use crate::io::config::{CasePaths, Config, CouplingSpec};
 use crate::io::progress::Progress;
@@ -40,9 +44,13 @@ pub fn run_coupled(paths: &CasePaths, cfg: &Config, spec: &CouplingSpec) -> Resu
     Ok(())
 }
 
-fn v3s(a: &[[f64; 3]], scale: f64, out: &mut Vec<V3>) {
-    out.clear();
-    out.extend(a.iter().map(|v| V3::new(v[0], v[1], v[2]) * scale));
+/// One exchange OpenFOAM asked for.
+#[derive(Debug, Clone, Copy)]
+struct Exchange {
+    /// Exchange index, 0 at the start of the run.
+    index: u64,
+    /// Fluid time at the start of the interval [s].
+    time: f64,
 }
 
 fn drive(
@@ -53,91 +61,128 @@ fn drive(
 ) -> Result<()> {
     let t_run = Instant::now();
     let file = paths.json.display().to_string();
+    let forces = force_set(&file, spec)?;
+    let mut sim = crate::run::prepare(paths, cfg)?;
+    let mut c = Coupling::connect(world, paths, spec, forces, &mut sim)?;
+    let mut out = Output::new(paths, cfg, spec, &sim)?;
+    // every coupling step: the exchange's stages in order, then the DEM over the interval
+    while let Some(ex) = c.receive(&mut sim)? {
+        c.locate(&mut sim, ex.time);
+        c.voidage(&mut sim)?;
+        c.forces(&mut sim)?;
+        c.average(&mut sim)?;
+        c.send(&mut sim)?;
+        out.output(&mut sim, &c, ex.index)?;
+        let steps = c.advance(&mut sim)?;
+        out.progress(&sim, steps);
+    }
+    drop(c); // disconnects from OpenFOAM, which has sent its stop
+    out.finish(&mut sim, t_run)
+}
+
+/// The configured fluid forces, checked before anything is built.
+fn force_set(file: &str, spec: &CouplingSpec) -> Result<ForceSet> {
     spec.forces
         .validate()
         .with_context(|| format!("{file}: at `coupling.forces`"))?;
-    let mut forces =
-        ForceSet::new(&spec.forces).with_context(|| format!("{file}: at `coupling.forces`"))?;
-    let mut sim = crate::run::prepare(paths, cfg)?;
-    let dem = DemSide::new(&paths.case_dir, spec.coupling_time, cfg.dt);
-    let t_link = Instant::now();
-    let mut link = Link::connect(world, &dem)?;
-    sim.timers.add("exchange", t_link.elapsed());
-    let hs = link.handshake.clone();
-    let n_cells = hs.n_cells();
-    eprintln!(
-        "coupled: {} OpenFOAM rank(s), {} cells, model {:?}, {} fluid / {} DEM steps per coupling step",
-        hs.n_of_ranks, n_cells, hs.model, hs.fluid_steps_per_coupling, hs.dem_steps_per_coupling
-    );
-    report_binding();
-    check_gravity(
-        &file,
-        &hs.gravity,
-        &sim.gravity,
-        spec.forces.hydrostatic_in_pressure,
-    )?;
-    let volumes = hs.volumes.clone();
-    let locator = Locator::new(Arc::new(link.mesh.clone()));
-    let mut voidage = Voidage::new(&spec.voidage, n_cells)
-        .with_context(|| format!("{file}: at `coupling.voidage`"))?;
+    ForceSet::new(&spec.forces).with_context(|| format!("{file}: at `coupling.forces`"))
+}
 
-    // per-particle state the coupling needs, registered so it follows reorders
-    let n = sim.particles.len();
-    let fluid_force = sim
-        .particles
-        .props
-        .register_vector("fluid_force", V3::zeros(), n);
-    let cell_prop = sim.particles.props.register_scalar("cell", -1.0, n);
-    let beta_prop = sim.particles.props.register_scalar("drag_beta", 0.0, n);
-    let uf_prop = sim
-        .particles
-        .props
-        .register_vector("fluid_velocity", V3::zeros(), n);
-    // the external force holds the non-drag part; drag goes through the implicit kick
-    let other_force = sim
-        .particles
-        .props
-        .register_vector("_fluid_force_other", V3::zeros(), n);
-    sim.external_force = Some(other_force);
-    sim.implicit_drag = Some((beta_prop, uf_prop));
+/// The coupling's state between exchanges: the link, the models and their reused arrays.
+struct Coupling<'a> {
+    spec: &'a CouplingSpec,
+    link: Link,
+    /// Fluid density [kg/m^3] (OpenFOAM's p is kinematic).
+    rho: f64,
+    /// Cell volumes as OpenFOAM computes them [m^3].
+    volumes: Vec<f64>,
+    dem_steps: u64,
+    locator: Locator,
+    voidage: Voidage,
+    forces: ForceSet,
+    props: dem_api::CouplingProps,
+    fluid: FluidFields,
+    /// The fluid fields per cell in SI units: U, grad p and div tau times rho, curl U.
+    u: Vec<V3>,
+    grad_p: Vec<V3>,
+    div_tau: Vec<V3>,
+    vorticity: Vec<V3>,
+    /// Each particle's cell, -1 outside (the locator's form), and as u32 with OUTSIDE.
+    cells: Vec<i64>,
+    cells_u32: Vec<u32>,
+    pforces: ParticleForces,
+    exch: CellExchange,
+    sent: CouplingFields,
+    outside_reported: usize,
+}
 
-    let mut fluid = FluidFields::default();
-    let mut out = CouplingFields::new(n_cells);
-    let mut pforces = ParticleForces::default();
-    let mut exch = CellExchange::default();
-    let (mut u, mut grad_p, mut div_tau) = (Vec::new(), Vec::new(), Vec::new());
-    let mut cells: Vec<i64> = Vec::new();
-    let mut cells_u32: Vec<u32> = Vec::new();
-    let gravity = sim.gravity;
-    let vtk_every = cfg
-        .output
-        .interval
-        .map(|iv| ((iv / spec.coupling_time).round() as u64).max(1));
-    let mut vtk = match cfg.output.interval {
-        Some(_) => Some(VtkWriter::new(&paths.case_dir.join(&cfg.output.dir))?),
-        None => None,
-    };
-    let bounds = (sim.domain.min, sim.domain.max);
-    let end_step = sim.step + sim.steps_to_end();
-    let t_sim0 = sim.time;
-    let mut prog = Progress::new(cfg.output.progress_seconds, sim.step);
-    let mut outside_reported = 0usize;
-    // post/dem_monitor.csv: one line per exchange, what users plot first
-    let post = paths.case_dir.join("post");
-    std::fs::create_dir_all(&post).with_context(|| format!("{}: cannot create", post.display()))?;
-    let mon_path = post.join("dem_monitor.csv");
-    // then per wall the mean force of the particles on it over the interval before the line
-    let mut monitor = String::from("time,particles,mean_vx,mean_vy,mean_vz,mean_x,mean_y,mean_z,fluid_force_z,mean_slip_x,mean_slip_y,mean_slip_z,mean_eps");
-    monitor += &walls::load_columns(&sim.walls);
-    monitor.push('\n');
-    loop {
-        let t0 = Instant::now();
-        let step = link.receive(&mut fluid)?;
-        sim.timers.add("exchange", t0.elapsed());
-        let (index, time) = match step {
+impl<'a> Coupling<'a> {
+    /// Connects to OpenFOAM, checks what both sides assume, and builds the models on its mesh.
+    fn connect(
+        world: &mpi::topology::SimpleCommunicator,
+        paths: &CasePaths,
+        spec: &'a CouplingSpec,
+        forces: ForceSet,
+        sim: &mut Simulation,
+    ) -> Result<Self> {
+        let file = paths.json.display().to_string();
+        let mut dem = DemSide::new(&paths.case_dir, spec.coupling_time, sim.dt);
+        dem.model = Some(pressure_model(spec.forces.model_type));
+        dem.input = paths.json.clone();
+        let t_link = Instant::now();
+        let link = Link::connect(world, &dem)?;
+        sim.timers.add("exchange", t_link.elapsed());
+        let hs = &link.handshake;
+        let n_cells = hs.n_cells();
+        eprintln!(
+            "coupled: {} OpenFOAM rank(s), {} cells, model {:?}, {} fluid / {} DEM steps per coupling step",
+            hs.n_of_ranks, n_cells, hs.model, hs.fluid_steps_per_coupling, hs.dem_steps_per_coupling
+        );
+        report_binding();
+        check_gravity(
+            &file,
+            &hs.gravity,
+            &sim.gravity,
+            spec.forces.hydrostatic_in_pressure,
+        )?;
+        let locator = Locator::new(Arc::new(link.mesh.clone()));
+        let voidage = Voidage::new(&spec.voidage, n_cells)
+            .with_context(|| format!("{file}: at `coupling.voidage`"))?;
+        let props = dem_api::register(sim, forces.needs_slip_history());
+        Ok(Coupling {
+            spec,
+            rho: hs.rho,
+            volumes: hs.volumes.clone(),
+            dem_steps: hs.dem_steps_per_coupling as u64,
+            sent: CouplingFields::new(n_cells),
+            link,
+            locator,
+            voidage,
+            forces,
+            props,
+            fluid: FluidFields::default(),
+            u: Vec::new(),
+            grad_p: Vec::new(),
+            div_tau: Vec::new(),
+            vorticity: Vec::new(),
+            cells: Vec::new(),
+            cells_u32: Vec::new(),
+            pforces: ParticleForces::default(),
+            exch: CellExchange::default(),
+            outside_reported: 0,
+        })
+    }
+
+    /// receive: the fluid fields for the interval that starts now, or None when OpenFOAM has
+    /// finished.
+    fn receive(&mut self, sim: &mut Simulation) -> Result<Option<Exchange>> {
+        let t = Instant::now();
+        let step = self.link.receive(&mut self.fluid)?;
+        sim.timers.add("exchange", t.elapsed());
+        Ok(match step {
             Step::Stop { fluid_wall } => {
                 sim.timers.add("fluid (OpenFOAM)", fluid_wall);
-                break;
+                None
             }
             Step::Exchange {
                 index,
@@ -145,219 +190,281 @@ fn drive(
                 fluid_wall,
             } => {
                 sim.timers.add("fluid (OpenFOAM)", fluid_wall);
-                (index, time)
+                Some(Exchange { index, time })
             }
-        };
-        // locate: walk from each particle's last cell
+        })
+    }
+
+    /// locate: each particle's cell, walking from its cell of the last exchange.
+    fn locate(&mut self, sim: &mut Simulation, time: f64) {
         let t = Instant::now();
-        let np = sim.particles.len();
-        cells.clear();
-        cells.extend(
-            sim.particles
-                .props
-                .scalar(cell_prop)
-                .iter()
-                .map(|c| *c as i64),
-        );
-        let stats = locator.locate_all(&sim.particles.x, &mut cells);
-        if stats.outside > outside_reported {
+        dem_api::read_cells(sim, &self.props, &mut self.cells);
+        let stats = self
+            .locator
+            .locate_all(dem_api::view(sim).x, &mut self.cells);
+        if stats.outside > self.outside_reported {
             eprintln!(
                 "coupled: t = {time:.6e} s: {} particles outside the fluid mesh (no fluid force)",
                 stats.outside
             );
-            outside_reported = stats.outside;
+            self.outside_reported = stats.outside;
         }
-        for (c, p) in cells
-            .iter()
-            .zip(sim.particles.props.scalar_mut(cell_prop).iter_mut())
-        {
-            *p = *c as f64;
-        }
-        cells_u32.clear();
-        cells_u32.extend(
-            cells
+        dem_api::write_cells(sim, &self.props, &self.cells);
+        self.cells_u32.clear();
+        self.cells_u32.extend(
+            self.cells
                 .iter()
                 .map(|c| if *c < 0 { OUTSIDE } else { *c as u32 }),
         );
         sim.timers.add("locate", t.elapsed());
+    }
 
-        // voidage
+    /// voidage: particle volume onto cells, alpha = 1 - Vp/Vcell (floored), and the weights.
+    fn voidage(&mut self, sim: &mut Simulation) -> Result<()> {
         let t = Instant::now();
-        voidage.compute(&locator, &sim.particles.x, &sim.particles.radius, &cells)?;
+        let p = dem_api::view(sim);
+        self.voidage
+            .compute(&self.locator, p.x, p.radius, &self.cells)?;
         sim.timers.add("voidage", t.elapsed());
+        Ok(())
+    }
 
-        // fluid forces on the particles (grad p and div tau arrive kinematic: times rho)
+    /// forces: the configured fluid forces on every particle, handed to the DEM for the
+    /// interval (grad p and div tau arrive kinematic: times rho).
+    fn forces(&mut self, sim: &mut Simulation) -> Result<()> {
         let t = Instant::now();
-        v3s(&fluid.u, 1.0, &mut u);
-        v3s(&fluid.grad_p, hs.rho, &mut grad_p);
-        v3s(&fluid.div_tau, hs.rho, &mut div_tau);
-        let nu = fluid.nu.first().copied().unwrap_or(0.0);
+        let f = &self.fluid;
+        v3s(&f.u, 1.0, &mut self.u);
+        v3s(&f.grad_p, self.rho, &mut self.grad_p);
+        v3s(&f.div_tau, self.rho, &mut self.div_tau);
+        v3s(&f.vorticity, 1.0, &mut self.vorticity);
         let fc = FluidCells {
-            rho: hs.rho,
-            nu,
-            gravity,
-            dt: spec.coupling_time,
-            u: &u,
-            eps: voidage.alpha(),
-            grad_p: Some(&grad_p),
-            div_tau: Some(&div_tau),
-            vorticity: None,
+            rho: self.rho,
+            nu: f.nu.first().copied().unwrap_or(0.0),
+            gravity: sim.gravity,
+            dt: self.spec.coupling_time,
+            u: &self.u,
+            eps: self.voidage.alpha(),
+            grad_p: Some(&self.grad_p),
+            div_tau: Some(&self.div_tau),
+            vorticity: Some(&self.vorticity),
         };
+        if let Some(h) = self.props.slip_history {
+            dem_api::read_slip_history(sim, h, &mut self.pforces);
+        }
+        let p = dem_api::view(sim);
         let pin = ParticleInputs {
-            cell: &cells_u32,
-            velocity: &sim.particles.v,
-            radius: &sim.particles.radius,
+            cell: &self.cells_u32,
+            velocity: p.v,
+            radius: p.radius,
         };
-        match forces.fluid_velocity() {
-            FluidVelocity::Cell => forces.compute(&fc, &pin, &CellValue, &mut pforces)?,
+        match self.forces.fluid_velocity() {
+            FluidVelocity::Cell => {
+                self.forces
+                    .compute(&fc, &pin, &CellValue, &mut self.pforces)?
+            }
             // "interpolated": averaged over the particle with the voidage model's weights
-            FluidVelocity::Interpolated => {
-                let w = voidage.weights();
-                let s = WeightedCells {
-                    offsets: w.offsets,
-                    cells: w.cells,
-                    weights: w.weights,
-                };
-                forces.compute(&fc, &pin, &s, &mut pforces)?
-            }
+            FluidVelocity::Interpolated => self.forces.compute(
+                &fc,
+                &pin,
+                &self.voidage.weights(),
+                &mut self.pforces,
+            )?,
         }
-        {
-            let props = &mut sim.particles.props;
-            for (p, f) in props
-                .vector_mut(fluid_force)
-                .iter_mut()
-                .enumerate()
-                .take(np)
-            {
-                *f = pforces.total(p);
-            }
-            for (p, f) in props
-                .vector_mut(other_force)
-                .iter_mut()
-                .enumerate()
-                .take(np)
-            {
-                *f = pforces.exchanged[p] + pforces.local[p];
-            }
-            props.scalar_mut(beta_prop)[..np].copy_from_slice(&pforces.beta[..np]);
-            props.vector_mut(uf_prop)[..np].copy_from_slice(&pforces.fluid_velocity[..np]);
+        if let Some(h) = self.props.slip_history {
+            dem_api::write_slip_history(sim, h, &self.pforces);
         }
+        dem_api::write_forces(sim, &self.props, &self.pforces);
         sim.timers.add("forces", t.elapsed());
+        Ok(())
+    }
 
-        // averaging onto cells
+    /// average: Us, Ksl and the explicit remainder per cell (Newton's third law), into the
+    /// fields to send.
+    fn average(&mut self, sim: &mut Simulation) -> Result<()> {
         let t = Instant::now();
-        let w = voidage.weights();
-        let map = averaging::CellWeights {
-            offsets: w.offsets,
-            cells: w.cells,
-            weights: w.weights,
-        };
+        let p = dem_api::view(sim);
         let ain = AveragingInputs {
-            velocity: &sim.particles.v,
-            radius: &sim.particles.radius,
-            drag: &pforces.drag,
-            exchanged: &pforces.exchanged,
+            velocity: p.v,
+            radius: p.radius,
+            drag: &self.pforces.drag,
+            exchanged: &self.pforces.exchanged,
         };
-        averaging::average(&spec.averaging, &map, &ain, &u, &volumes, &mut exch)?;
-        let alpha = voidage.alpha();
-        for c in 0..n_cells {
-            out.alpha[c] = alpha[c];
-            out.ksl[c] = exch.ksl[c];
-            out.us[c] = [exch.us[c][0], exch.us[c][1], exch.us[c][2]];
+        averaging::average(
+            &self.spec.averaging,
+            &self.voidage.weights(),
+            &ain,
+            &self.u,
+            &self.volumes,
+            &mut self.exch,
+        )?;
+        let (alpha, e, s) = (self.voidage.alpha(), &self.exch, &mut self.sent);
+        for c in 0..s.alpha.len() {
+            s.alpha[c] = alpha[c];
+            s.ksl[c] = e.ksl[c];
+            s.us[c] = [e.us[c][0], e.us[c][1], e.us[c][2]];
             // averaging gives the force density on the particles; the fluid gets its opposite
-            out.f_explicit[c] = [
-                -exch.f_explicit[c][0],
-                -exch.f_explicit[c][1],
-                -exch.f_explicit[c][2],
+            s.f_explicit[c] = [
+                -e.f_explicit[c][0],
+                -e.f_explicit[c][1],
+                -e.f_explicit[c][2],
             ];
         }
         sim.timers.add("averaging", t.elapsed());
+        Ok(())
+    }
 
+    /// send: alpha, Ksl, Us and the explicit force density to OpenFOAM, which then solves the
+    /// interval while the DEM advances.
+    fn send(&mut self, sim: &mut Simulation) -> Result<()> {
         let t = Instant::now();
-        link.send(&out)?;
+        self.link.send(&self.sent)?;
         sim.timers.add("exchange", t.elapsed());
+        Ok(())
+    }
 
-        if let (Some(v), Some(e)) = (vtk.as_mut(), vtk_every) {
-            if index % e == 0 {
+    /// The DEM over the coupling interval, fluid forces held (drag exact per half kick);
+    /// returns the steps taken.
+    fn advance(&mut self, sim: &mut Simulation) -> Result<u64> {
+        dem_api::advance(sim, self.dem_steps)?;
+        Ok(self.dem_steps)
+    }
+}
+
+/// What the coupled run writes: VTK on its schedule, post/dem_monitor.csv (one line per
+/// exchange, what users plot first), progress and the closing summary.
+struct Output {
+    vtk: Option<(VtkWriter, u64)>,
+    bounds: (V3, V3),
+    monitor: String,
+    monitor_path: std::path::PathBuf,
+    progress: Progress,
+    end_step: u64,
+    t_sim0: f64,
+}
+
+impl Output {
+    fn new(paths: &CasePaths, cfg: &Config, spec: &CouplingSpec, sim: &Simulation) -> Result<Self> {
+        let vtk = match cfg.output.interval {
+            Some(iv) => Some((
+                VtkWriter::new(&paths.case_dir.join(&cfg.output.dir))?,
+                ((iv / spec.coupling_time).round() as u64).max(1),
+            )),
+            None => None,
+        };
+        let post = paths.case_dir.join("post");
+        std::fs::create_dir_all(&post)
+            .with_context(|| format!("{}: cannot create", post.display()))?;
+        // then per wall the mean force of the particles on it over the interval before the line
+        let mut monitor = String::from("time,particles,mean_vx,mean_vy,mean_vz,mean_x,mean_y,mean_z,fluid_force_z,mean_slip_x,mean_slip_y,mean_slip_z,mean_eps");
+        monitor += &walls::load_columns(&sim.walls);
+        monitor.push('\n');
+        Ok(Output {
+            vtk,
+            bounds: (sim.domain.min, sim.domain.max),
+            monitor,
+            monitor_path: post.join("dem_monitor.csv"),
+            progress: Progress::new(cfg.output.progress_seconds, sim.step),
+            end_step: sim.step + sim.steps_to_end(),
+            t_sim0: sim.time,
+        })
+    }
+
+    /// output: the VTK file when due, and the monitor line of this exchange.
+    fn output(&mut self, sim: &mut Simulation, c: &Coupling, index: u64) -> Result<()> {
+        if let Some((v, every)) = self.vtk.as_mut() {
+            if index % *every == 0 {
                 let t = Instant::now();
                 v.write(
-                    (index / e) as usize,
+                    (index / *every) as usize,
                     sim.time,
                     &sim.particles,
                     &sim.walls,
-                    bounds,
+                    self.bounds,
                 )?;
                 sim.timers.add("output", t.elapsed());
             }
         }
-        {
-            let p = &sim.particles;
-            let n = p.len().max(1) as f64;
-            let vm: V3 = p.v.iter().sum::<V3>() / n;
-            let xm: V3 = p.x.iter().sum::<V3>() / n;
-            let fz: f64 = p.props.vector(fluid_force).iter().map(|f| f[2]).sum();
-            // slip = particle velocity - fluid velocity at the particle (what drag laws see)
-            let slip: V3 =
-                p.v.iter()
-                    .zip(&pforces.fluid_velocity)
-                    .map(|(v, u)| v - u)
-                    .sum::<V3>()
-                    / n;
-            let eps: f64 = pforces.eps.iter().sum::<f64>() / n;
-            monitor += &format!(
-                "{:.9e},{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
-                sim.time, p.len(), vm[0], vm[1], vm[2], xm[0], xm[1], xm[2], fz, slip[0], slip[1], slip[2], eps
-            );
-            monitor += &walls::load_values(&sim.take_wall_loads());
-            monitor.push('\n');
-        }
-        // DEM over the interval, fluid forces held
-        let steps = hs.dem_steps_per_coupling as u64;
-        sim.advance(steps)?;
-        prog.add(steps, sim.particles.len());
-        prog.report(
-            sim.step,
-            end_step.max(sim.step),
-            sim.time,
-            sim.particles.len(),
-            false,
+        let p = dem_api::view(sim);
+        let n = p.x.len().max(1) as f64;
+        let vm: V3 = p.v.iter().sum::<V3>() / n;
+        let xm: V3 = p.x.iter().sum::<V3>() / n;
+        let fz: f64 = dem_api::fluid_forces(sim, &c.props)
+            .iter()
+            .map(|f| f[2])
+            .sum();
+        // slip = particle velocity - fluid velocity at the particle (what drag laws see)
+        let slip: V3 =
+            p.v.iter()
+                .zip(&c.pforces.fluid_velocity)
+                .map(|(v, u)| v - u)
+                .sum::<V3>()
+                / n;
+        let eps: f64 = c.pforces.eps.iter().sum::<f64>() / n;
+        self.monitor += &format!(
+            "{:.9e},{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
+            sim.time, p.x.len(), vm[0], vm[1], vm[2], xm[0], xm[1], xm[2], fz, slip[0], slip[1], slip[2], eps
         );
+        self.monitor += &walls::load_values(&sim.take_wall_loads());
+        self.monitor.push('\n');
+        Ok(())
     }
-    prog.report(
-        sim.step,
-        end_step.max(sim.step),
-        sim.time,
-        sim.particles.len(),
-        true,
-    );
-    drop(link);
-    std::fs::write(&mon_path, &monitor)
-        .with_context(|| format!("{}: cannot write", mon_path.display()))?;
-    let coupling: f64 = ["locate", "voidage", "forces", "averaging", "exchange"]
-        .iter()
-        .map(|s| sim.timers.get(s).as_secs_f64())
-        .sum();
-    eprintln!(
-        "finished coupled run: {} steps, {} particles, {} removed; coupling overhead {:.1}% of the total",
-        sim.step,
-        sim.particles.len(),
-        sim.removed,
-        100.0 * coupling / sim.timers.total().as_secs_f64().max(1e-12)
-    );
-    // The table's total adds the fluid solve, which runs alongside the DEM: against the wall
-    // clock of this process, `exchange` is mostly the DEM waiting for OpenFOAM.
-    let wall = t_run.elapsed().as_secs_f64().max(1e-12);
-    let exchange = sim.timers.get("exchange").as_secs_f64();
-    eprintln!(
-        "wall clock {:.3} s for {:.6e} s simulated: coupling (locate + voidage + forces + averaging + exchange) {:.1}% of the wall clock, of which exchange (including the wait for OpenFOAM) {:.1}%; locate + voidage + forces + averaging {:.1}%",
-        wall,
-        sim.time - t_sim0,
-        100.0 * coupling / wall,
-        100.0 * exchange / wall,
-        100.0 * (coupling - exchange) / wall
-    );
-    eprint!("{}", sim.timers.table());
-    Ok(())
+
+    /// The progress line, every few seconds.
+    fn progress(&mut self, sim: &Simulation, steps: u64) {
+        let n = sim.particles.len();
+        self.progress.add(steps, n);
+        self.progress
+            .report(sim.step, self.end_step.max(sim.step), sim.time, n, false);
+    }
+
+    /// The last progress line, the monitor file and the stage-timer summary.
+    fn finish(&mut self, sim: &mut Simulation, t_run: Instant) -> Result<()> {
+        let n = sim.particles.len();
+        self.progress
+            .report(sim.step, self.end_step.max(sim.step), sim.time, n, true);
+        std::fs::write(&self.monitor_path, &self.monitor)
+            .with_context(|| format!("{}: cannot write", self.monitor_path.display()))?;
+        let coupling: f64 = ["locate", "voidage", "forces", "averaging", "exchange"]
+            .iter()
+            .map(|s| sim.timers.get(s).as_secs_f64())
+            .sum();
+        eprintln!(
+            "finished coupled run: {} steps, {} particles, {} removed; coupling overhead {:.1}% of the total",
+            sim.step,
+            n,
+            sim.removed,
+            100.0 * coupling / sim.timers.total().as_secs_f64().max(1e-12)
+        );
+        // The table's total adds the fluid solve, which runs alongside the DEM: against the wall
+        // clock of this process, `exchange` is mostly the DEM waiting for OpenFOAM.
+        let wall = t_run.elapsed().as_secs_f64().max(1e-12);
+        let exchange = sim.timers.get("exchange").as_secs_f64();
+        eprintln!(
+            "wall clock {:.3} s for {:.6e} s simulated: coupling (locate + voidage + forces + averaging + exchange) {:.1}% of the wall clock, of which exchange (including the wait for OpenFOAM) {:.1}%; locate + voidage + forces + averaging {:.1}%",
+            wall,
+            sim.time - self.t_sim0,
+            100.0 * coupling / wall,
+            100.0 * exchange / wall,
+            100.0 * (coupling - exchange) / wall
+        );
+        eprint!("{}", sim.timers.table());
+        Ok(())
+    }
+}
+
+/// Converts received `[f64; 3]` cell values to vectors, times `scale`.
+fn v3s(a: &[[f64; 3]], scale: f64, out: &mut Vec<V3>) {
+    out.clear();
+    out.extend(a.iter().map(|v| V3::new(v[0], v[1], v[2]) * scale));
+}
+
+/// The link's form of the case's model type.
+fn pressure_model(m: ModelType) -> PressureModel {
+    match m {
+        ModelType::A => PressureModel::A,
+        ModelType::B => PressureModel::B,
+    }
 }
 
 /// OpenFOAM's pressure holds the hydrostatic part exactly when it has `constant/g`; the DEM's

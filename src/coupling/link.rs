@@ -1,7 +1,7 @@
 //! The MPI link to the OpenFOAM side (demPimpleFoam + the foamdemCoupling function object).
 //!
-//! Wire format: `of-coupling/PROTOCOL.md`, mirrored in `of-coupling/src/demCoupling/
-//! foamdemProtocol.H`; change all three together and bump [`PROTOCOL_VERSION`].
+//! Wire format: `of-coupling/PROTOCOL.md`; its constants are [`super::protocol`], which a test
+//! checks against `of-coupling/src/demCoupling/foamdemProtocol.H` and PROTOCOL.md.
 //!
 //! Launch: `mpirun -np N demPimpleFoam -parallel : -np 1 foamdem run`. Both applications share
 //! MPI_COMM_WORLD; [`Link::connect`] runs the world handshake (split by MPI_APPNUM, gather of
@@ -48,39 +48,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// Version of the wire format; both sides refuse a partner with another one.
-pub const PROTOCOL_VERSION: i64 = 1;
-/// First word of the hello and its reply: "foamdem".
-pub const MAGIC: i64 = 0x666f_616d_6465_6d;
-/// Tag of MPI_Intercomm_create in the world handshake (the shim uses the same).
-pub const WORLD_TAG: i32 = 7411;
-
-const TAG_HELLO_INT: i32 = 1;
-const TAG_HELLO_REAL: i32 = 2;
-const TAG_CASE_PATH: i32 = 3;
-const TAG_CELL_GEOMETRY: i32 = 4;
-const TAG_HELLO_REPLY: i32 = 5;
-const TAG_STEP_HEADER: i32 = 10;
-const TAG_FLUID_FIELDS: i32 = 11;
-const TAG_COUPLING_FIELDS: i32 = 12;
-
-const HELLO_INT_LEN: usize = 8;
-const HELLO_REAL_LEN: usize = 7;
-const HELLO_REPLY_LEN: usize = 4;
-const STEP_HEADER_LEN: usize = 4;
-/// Values per cell OpenFOAM -> DEM: U(3), grad p (3, kinematic), div tau (3, per unit mass), nu.
-pub const FLUID_STRIDE: usize = 10;
-/// Values per cell DEM -> OpenFOAM: alpha, Ksl, Us(3), explicit force density (3).
-pub const COUPLING_STRIDE: usize = 8;
-
-const CMD_STOP: f64 = 0.0;
-const CMD_EXCHANGE: f64 = 1.0;
-const FLAG_DDT_ALPHA: i64 = 1;
-const FLAG_EXPLICIT_SOURCE: i64 = 2;
-
-/// Handshake status codes sent back to OpenFOAM (non-zero: the DEM aborts the job).
-const STATUS_OK: i64 = 0;
-const STATUS_REJECTED: i64 = 1;
+pub use super::protocol::*;
 
 /// How the fluid momentum equation carries the pressure gradient (constant/couplingProperties
 /// `model`).
@@ -103,6 +71,11 @@ pub struct DemSide {
     pub dem_dt: f64,
     /// The version this side speaks; [`PROTOCOL_VERSION`] except in tests of the check.
     pub protocol_version: i64,
+    /// The DEM's model type (`coupling.forces.modelType`), refused unless it equals OpenFOAM's
+    /// `model` in constant/couplingProperties; None: not compared (`foamdem prescribe`).
+    pub model: Option<PressureModel>,
+    /// The DEM's input file, named in the messages.
+    pub input: PathBuf,
 }
 
 impl DemSide {
@@ -113,6 +86,8 @@ impl DemSide {
             coupling_time,
             dem_dt,
             protocol_version: PROTOCOL_VERSION,
+            model: None,
+            input: case.join("DEM").join("dem.json"),
         }
     }
 }
@@ -171,6 +146,8 @@ pub struct FluidFields {
     pub div_tau: Vec<[f64; 3]>,
     /// Laminar kinematic viscosity, m^2/s.
     pub nu: Vec<f64>,
+    /// Vorticity curl U, 1/s.
+    pub vorticity: Vec<[f64; 3]>,
 }
 
 impl FluidFields {
@@ -181,6 +158,7 @@ impl FluidFields {
             grad_p: vec![[0.0; 3]; n],
             div_tau: vec![[0.0; 3]; n],
             nu: vec![0.0; n],
+            vorticity: vec![[0.0; 3]; n],
         }
     }
 }
@@ -490,12 +468,22 @@ impl Link {
         } else {
             STATUS_REJECTED
         };
+        let dem_model = match dem.model {
+            Some(PressureModel::A) => MODEL_A,
+            Some(PressureModel::B) => MODEL_B,
+            None => MODEL_UNCHECKED,
+        };
         let reply: [i64; HELLO_REPLY_LEN] =
-            [MAGIC, dem.protocol_version, status, local.size() as i64];
+            [MAGIC, dem.protocol_version, status, local.size() as i64, dem_model];
         for r in 0..n_ranks {
             inter
                 .process_at_rank(r as i32)
                 .send_with_tag(&reply[..], TAG_HELLO_REPLY);
+        }
+        if checked.is_err() {
+            // OpenFOAM prints its side of a refusal (a model mismatch) on the reply: give it a
+            // moment before the caller aborts the job
+            std::thread::sleep(Duration::from_secs(1));
         }
         let (mesh, dem_steps) = checked?;
 
@@ -510,7 +498,7 @@ impl Link {
             rho: hr[2],
             start_time: hr[3],
             gravity: [hr[4], hr[5], hr[6]],
-            model: if hi[6] == 0 {
+            model: if hi[6] == MODEL_A {
                 PressureModel::A
             } else {
                 PressureModel::B
@@ -545,6 +533,28 @@ impl Link {
                 of_case.display(),
                 dem.case.display()
             );
+        }
+        if let Some(m) = dem.model {
+            let of = match hi[6] {
+                MODEL_A => "A",
+                MODEL_B => "B",
+                _ => "unknown",
+            };
+            let mine = match m {
+                PressureModel::A => "A",
+                PressureModel::B => "B",
+            };
+            if of != mine {
+                bail!(
+                    "model type mismatch: OpenFOAM's {} has `model {of};` but the DEM's {} has \
+                     `coupling.forces.modelType` \"{mine}\": both sides must use the same \
+                     formulation (A: the fluid carries -alpha grad p and the particles get the \
+                     pressure-gradient force; B: the fluid carries -grad p), else the pressure \
+                     gradient is counted twice or not at all",
+                    of_case.join("constant").join("couplingProperties").display(),
+                    dem.input.display()
+                );
+            }
         }
         let (fluid_dt, coupling_time) = (hr[0], hr[1]);
         let rel = (coupling_time - dem.coupling_time).abs() / coupling_time.abs().max(1e-300);
@@ -670,11 +680,13 @@ impl Link {
         fluid.grad_p.resize(n, [0.0; 3]);
         fluid.div_tau.resize(n, [0.0; 3]);
         fluid.nu.resize(n, 0.0);
+        fluid.vorticity.resize(n, [0.0; 3]);
         for (g, c) in self.fluid_buf.chunks_exact(FLUID_STRIDE).enumerate() {
             fluid.u[g] = [c[0], c[1], c[2]];
             fluid.grad_p[g] = [c[3], c[4], c[5]];
             fluid.div_tau[g] = [c[6], c[7], c[8]];
             fluid.nu[g] = c[9];
+            fluid.vorticity[g] = [c[10], c[11], c[12]];
         }
         self.awaiting_send = true;
         Ok(Step::Exchange {

@@ -3,6 +3,8 @@
 //! to the OpenFOAM side.
 
 pub mod averaging;
+pub mod case_check;
+pub mod dem_api;
 #[cfg(feature = "mpi")]
 pub mod driver;
 pub mod forces;
@@ -12,4 +14,6 @@ pub mod locate;
 pub mod mesh;
 #[cfg(feature = "mpi")]
 pub mod prescribed;
+pub mod protocol;
 pub mod voidage;
+pub mod weights;

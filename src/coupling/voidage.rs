@@ -19,6 +19,8 @@
 //! whose centre is outside is not mapped and its volume is reported as outside.
 
 use crate::coupling::locate::{FacePlane, Locator};
+pub use crate::coupling::weights::CellWeights;
+pub use crate::formulas::sphere_volume;
 use anyhow::{bail, Result};
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -109,52 +111,6 @@ impl VoidageModel {
             }
         }
         Ok(())
-    }
-}
-
-/// Per-particle (cell, weight) lists as CSR: particle i's entries are
-/// `offsets[i]..offsets[i+1]` of `cells` and `weights`; its weights sum to 1 (none if its centre
-/// is outside the mesh). Cells are global cell indices (see the mesh's numbering contract).
-#[derive(Debug, Clone, Copy)]
-pub struct CellWeights<'a> {
-    /// Start of each particle's entries, len n_particles + 1.
-    pub offsets: &'a [usize],
-    /// Cell of each entry.
-    pub cells: &'a [u32],
-    /// Fraction of the particle's volume in that cell.
-    pub weights: &'a [f64],
-}
-
-impl<'a> CellWeights<'a> {
-    /// The (cells, weights) of particle `i`.
-    #[inline]
-    pub fn of(&self, i: usize) -> (&'a [u32], &'a [f64]) {
-        let r = self.offsets[i]..self.offsets[i + 1];
-        (&self.cells[r.clone()], &self.weights[r])
-    }
-
-    /// Number of particles described.
-    pub fn n_particles(&self) -> usize {
-        self.offsets.len().saturating_sub(1)
-    }
-
-    /// Adds sum_j w_ij v_i to `out[c_ij]` for every particle i, in particle order
-    /// (deterministic; the total added equals sum_i v_i up to rounding for mapped particles).
-    pub fn scatter<T>(&self, values: &[T], out: &mut [T])
-    where
-        T: Copy + std::ops::AddAssign + std::ops::Mul<f64, Output = T>,
-    {
-        assert_eq!(
-            values.len(),
-            self.n_particles(),
-            "scatter: one value per particle"
-        );
-        for (i, &v) in values.iter().enumerate() {
-            let (cs, ws) = self.of(i);
-            for (&c, &w) in cs.iter().zip(ws) {
-                out[c as usize] += v * w;
-            }
-        }
     }
 }
 
@@ -426,12 +382,6 @@ impl Voidage {
         }
         Ok(stats)
     }
-}
-
-/// Sphere volume V = 4/3 pi r^3.
-#[inline]
-pub fn sphere_volume(r: f64) -> f64 {
-    4.0 / 3.0 * std::f64::consts::PI * r * r * r
 }
 
 /// Fluid volume fraction of a cell: alpha = 1 - Vp / V_cell.

@@ -233,7 +233,7 @@ void Foam::functionObjects::foamdemCoupling::setup()
     int flags = 0;
     if (coupling.getOrDefault<bool>("ddtAlpha", true)) flags |= foamdem::flagDdtAlpha;
     if (coupling.getOrDefault<bool>("explicitSource", true)) flags |= foamdem::flagExplicitSource;
-    handshake(coupling, model == "A" ? 0 : 1, flags);
+    handshake(coupling, model == "A" ? foamdem::modelA : foamdem::modelB, flags);
 
     // The first exchange: coupling fields for the first fluid step.
     exchange();
@@ -277,12 +277,30 @@ void Foam::functionObjects::foamdemCoupling::handshake
     }
     MPI_Send(geom.cdata(), int(geom.size()), MPI_DOUBLE, 0, foamdem::tagCellGeometry, inter_);
 
-    std::int64_t reply[foamdem::helloReplyLen] = {0, 0, -1, 0};
+    std::int64_t reply[foamdem::helloReplyLen] = {0, 0, -1, 0, foamdem::modelUnchecked};
     MPI_Recv(reply, foamdem::helloReplyLen, MPI_INT64_T, 0, foamdem::tagHelloReply, inter_,
         MPI_STATUS_IGNORE);
     if (reply[0] != foamdem::magic)
     {
         abortJob("the other application did not answer the foamdem handshake (is it foamdem?)");
+    }
+    if (reply[4] != foamdem::modelUnchecked && reply[4] != model)
+    {
+        // Both sides refuse: the DEM names its input file and aborts too; give it the time to.
+        const auto name = [](std::int64_t m)
+        {
+            return m == foamdem::modelA ? std::string("A")
+                 : m == foamdem::modelB ? std::string("B") : std::to_string(m);
+        };
+        std::fprintf(stderr,
+            "\n--> FOAM FATAL ERROR: (foamdemCoupling, OpenFOAM rank %d)\n"
+            "model type mismatch: %s has model %s but the DEM's coupling.forces.modelType "
+            "(DEM/dem.json) is %s; both sides must use the same formulation\n",
+            rank_, (time_.globalPath()/"constant"/"couplingProperties").c_str(),
+            name(model).c_str(), name(reply[4]).c_str());
+        std::fflush(stderr);
+        sleep(5);
+        abortJob("model type mismatch with the DEM side (see above)");
     }
     if (reply[2] != 0)
     {
@@ -320,6 +338,8 @@ void Foam::functionObjects::foamdemCoupling::exchange()
     const turbulenceModel& turb =
         mesh_.lookupObject<turbulenceModel>(turbulenceModel::propertiesName);
     const volVectorField gradp(fvc::grad(p));
+    // Vorticity for the shear lift
+    const volVectorField curlU(fvc::curl(U));
     const volScalarField nu(turb.nu());
     const volScalarField nuEff(turb.nuEff());
     // Divergence of the (laminar + turbulent) viscous stress, per unit mass.
@@ -337,6 +357,7 @@ void Foam::functionObjects::foamdemCoupling::exchange()
             c[d] = U[i][d];
             c[3 + d] = gradp[i][d];
             c[6 + d] = divTau[i][d];
+            c[10 + d] = curlU[i][d];
         }
         c[9] = nu[i];
     }
@@ -350,7 +371,8 @@ void Foam::functionObjects::foamdemCoupling::exchange()
     if (count != couplingBuf_.size())
     {
         abortJob("DEM sent " + std::to_string(count) + " coupling values, expected "
-            + std::to_string(couplingBuf_.size()) + " (8 per cell)");
+            + std::to_string(couplingBuf_.size()) + " ("
+            + std::to_string(foamdem::couplingStride) + " per cell)");
     }
 
     volScalarField& alpha = couplingField<volScalarField>("alpha", dimless, 1.0);

@@ -8,7 +8,7 @@
 namespace foamdem
 {
     constexpr std::int64_t magic = 0x666f616d64656d; // "foamdem"
-    constexpr std::int64_t protocolVersion = 1;
+    constexpr std::int64_t protocolVersion = 2;
 
     // Tags on the intercommunicator
     constexpr int tagHelloInt = 1;      // OF r -> DEM 0: int64[helloIntLen]
@@ -22,14 +22,19 @@ namespace foamdem
 
     constexpr int helloIntLen = 8;   // magic version rank nRanks nCells nFluidPerCoupling model flags
     constexpr int helloRealLen = 7;  // deltaT couplingTime rho startTime g(3)
-    constexpr int helloReplyLen = 4; // magic version status nDemRanks
+    constexpr int helloReplyLen = 5; // magic version status nDemRanks model
     constexpr int stepHeaderLen = 4; // command step time fluidWallSeconds
 
-    constexpr int fluidStride = 10;    // U(3) gradp(3) divTau(3) nu(1)
+    constexpr int fluidStride = 13;    // U(3) gradp(3) divTau(3) nu(1) curlU(3)
     constexpr int couplingStride = 8;  // alpha Ksl Us(3) fExplicit(3)
 
     constexpr double cmdStop = 0;
     constexpr double cmdExchange = 1;
+
+    // The model word of the hello and its reply (the reply's -1: the DEM does not compare)
+    constexpr int modelA = 0;
+    constexpr int modelB = 1;
+    constexpr int modelUnchecked = -1;
 
     constexpr int flagDdtAlpha = 1;
     constexpr int flagExplicitSource = 2;

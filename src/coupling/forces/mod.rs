@@ -21,29 +21,15 @@
 
 #![warn(missing_docs)]
 
-pub mod beetstra;
-pub mod buoyancy;
-pub mod di_felice;
-pub mod gidaspow;
 pub mod implicit_drag;
-pub mod koch_hill;
-pub mod lift;
-pub mod pressure_gradient;
-pub mod schiller_naumann;
-pub mod virtual_mass;
-pub mod viscous_stress;
 
 use anyhow::{bail, ensure, Context, Result};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::Deserialize;
-use std::f64::consts::PI;
+pub use crate::formulas::sphere_volume;
+use super::weights::CellWeights;
 
-pub use beetstra::Beetstra;
-pub use di_felice::DiFelice;
-pub use gidaspow::Gidaspow;
-pub use koch_hill::KochHill;
-pub use schiller_naumann::SchillerNaumann;
 
 /// Cell index of a particle outside the fluid mesh: it gets no fluid force.
 pub const OUTSIDE: u32 = u32::MAX;
@@ -111,72 +97,183 @@ fn sphere_cvm() -> f64 {
     virtual_mass::SPHERE_CVM
 }
 
-/// One entry of the case's `forces` list, chosen by `"model"`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(tag = "model", deny_unknown_fields)]
-pub enum ForceModel {
-    /// Di Felice (1994) drag.
-    DiFelice {},
-    /// Schiller-Naumann drag.
-    SchillerNaumann {},
-    /// Koch & Hill (2001) drag.
-    KochHill {},
-    /// Gidaspow drag (Ergun / Wen-Yu).
-    Gidaspow {},
-    /// Beetstra et al. (2007) drag.
-    Beetstra {},
-    /// -V_p grad p (model A).
-    #[serde(rename = "pressureGradient")]
-    PressureGradient {},
-    /// V_p div tau (model A).
-    #[serde(rename = "viscousStress")]
-    ViscousStress {},
-    /// -rho_f V_p g.
-    #[serde(rename = "buoyancy")]
-    Buoyancy {},
-    /// Added mass with coefficient `Cvm` (default 0.5).
-    #[serde(rename = "virtualMass")]
-    VirtualMass {
-        /// Added-mass coefficient.
-        #[serde(rename = "Cvm", default = "sphere_cvm")]
-        cvm: f64,
-    },
-    /// Saffman lift, Mei-corrected unless `"correction": "none"`.
-    #[serde(rename = "lift")]
-    Lift {
-        /// Finite-Re correction.
-        #[serde(default)]
-        correction: LiftCorrection,
-    },
+/// The force models, one line each: declares the model's module (its file in this folder) and
+/// generates from the one list the case's [`ForceModel`] enum, the names, [`DragChoice`] with its
+/// monomorphic dispatch, the non-drag [`OtherForce`] (matched without a wildcard, so a model
+/// without its pass is a compile error) and [`REGISTRY`] for the documentation test.
+/// A drag law is `Variant = "caseName", module::LawType;` (LawType implements [`DragLaw`]); a
+/// non-drag force is `Variant = "caseName", module { fields };`.
+macro_rules! force_models {
+    (
+        drag { $( $(#[$dmeta:meta])* $dvar:ident = $dname:literal, $dmod:ident :: $dty:ident; )* }
+        other { $( $(#[$ometa:meta])* $ovar:ident = $oname:literal, $omod:ident {
+            $( $(#[$fmeta:meta])* $field:ident : $fty:ty ),* $(,)?
+        }; )* }
+    ) => {
+        $( pub mod $dmod; pub use $dmod::$dty; )*
+        $( pub mod $omod; )*
+
+        /// One entry of the case's `forces` list, chosen by `"model"`.
+        #[derive(Debug, Clone, PartialEq, Deserialize)]
+        #[serde(tag = "model", deny_unknown_fields)]
+        pub enum ForceModel {
+            $( $(#[$dmeta])* #[serde(rename = $dname)] $dvar {}, )*
+            $( $(#[$ometa])* #[serde(rename = $oname)] $ovar { $( $(#[$fmeta])* $field: $fty, )* }, )*
+        }
+
+        impl ForceModel {
+            /// The name the case uses for this model.
+            pub fn name(&self) -> &'static str {
+                match self {
+                    $( ForceModel::$dvar {} => $dname, )*
+                    $( ForceModel::$ovar { .. } => $oname, )*
+                }
+            }
+
+            /// Whether this entry is a drag law or another force, with its parameters.
+            pub fn kind(&self) -> ForceKind {
+                match *self {
+                    $( ForceModel::$dvar {} => ForceKind::Drag(DragChoice::$dvar), )*
+                    $( ForceModel::$ovar { $( $field ),* } =>
+                        ForceKind::Other(OtherForce::$ovar { $( $field ),* }), )*
+                }
+            }
+        }
+
+        /// The configured drag law, matched once per pass.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub enum DragChoice {
+            $( $(#[$dmeta])* $dvar, )*
+        }
+
+        impl DragChoice {
+            /// Every registered drag law.
+            pub const ALL: &'static [DragChoice] = &[$( DragChoice::$dvar ),*];
+
+            /// The name the case uses for this law.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $( DragChoice::$dvar => $dname, )*
+                }
+            }
+
+            /// Runs the drag pass with this law, monomorphic.
+            fn pass(
+                self,
+                model: ModelType,
+                fluid: &FluidCells,
+                particles: &ParticleInputs,
+                out: &mut ParticleForces,
+            ) {
+                match self {
+                    $( DragChoice::$dvar => drag_pass(&$dmod::$dty, model, fluid, particles, out), )*
+                }
+            }
+        }
+
+        /// A configured non-drag force model, with its parameters.
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub enum OtherForce {
+            $( $(#[$ometa])* $ovar { $( #[allow(missing_docs)] $field: $fty, )* }, )*
+        }
+
+        impl OtherForce {
+            /// The name the case uses for this model.
+            pub fn name(&self) -> &'static str {
+                match self {
+                    $( OtherForce::$ovar { .. } => $oname, )*
+                }
+            }
+        }
+
+        /// Every registered force model: its case name, its file (headed by its equations) and
+        /// whether it is a drag law.
+        pub const REGISTRY: &[ModelInfo] = &[
+            $( ModelInfo {
+                name: $dname,
+                file: concat!("src/coupling/forces/", stringify!($dmod), ".rs"),
+                drag: true,
+            }, )*
+            $( ModelInfo {
+                name: $oname,
+                file: concat!("src/coupling/forces/", stringify!($omod), ".rs"),
+                drag: false,
+            }, )*
+        ];
+    };
+}
+
+/// A registered force model, for listings and the documentation test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ModelInfo {
+    /// The name a case writes in `"model"`.
+    pub name: &'static str,
+    /// Its source file, relative to the crate root.
+    pub file: &'static str,
+    /// Whether it is a drag law (exactly one per case).
+    pub drag: bool,
+}
+
+/// A configured entry split by role.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ForceKind {
+    /// A drag law.
+    Drag(DragChoice),
+    /// Any other force.
+    Other(OtherForce),
+}
+
+force_models! {
+    drag {
+        /// Di Felice (1994) drag.
+        DiFelice = "DiFelice", di_felice::DiFelice;
+        /// Schiller-Naumann drag.
+        SchillerNaumann = "SchillerNaumann", schiller_naumann::SchillerNaumann;
+        /// Koch & Hill (2001) drag.
+        KochHill = "KochHill", koch_hill::KochHill;
+        /// Gidaspow drag (Ergun / Wen-Yu).
+        Gidaspow = "Gidaspow", gidaspow::Gidaspow;
+        /// Beetstra et al. (2007) drag.
+        Beetstra = "Beetstra", beetstra::Beetstra;
+    }
+    other {
+        /// -V_p grad p (model A).
+        PressureGradient = "pressureGradient", pressure_gradient {};
+        /// V_p div tau (model A).
+        ViscousStress = "viscousStress", viscous_stress {};
+        /// -rho_f V_p g.
+        Buoyancy = "buoyancy", buoyancy {};
+        /// Added mass with coefficient `Cvm` (default 0.5).
+        VirtualMass = "virtualMass", virtual_mass {
+            /// Added-mass coefficient.
+            #[serde(rename = "Cvm", default = "sphere_cvm")]
+            cvm: f64,
+        };
+        /// Saffman lift, Mei-corrected unless `"correction": "none"`.
+        Lift = "lift", lift {
+            /// Finite-Re correction.
+            #[serde(default)]
+            correction: LiftCorrection,
+        };
+    }
 }
 
 impl ForceModel {
-    /// The name the case uses for this model.
-    pub fn name(&self) -> &'static str {
-        match self {
-            ForceModel::DiFelice {} => "DiFelice",
-            ForceModel::SchillerNaumann {} => "SchillerNaumann",
-            ForceModel::KochHill {} => "KochHill",
-            ForceModel::Gidaspow {} => "Gidaspow",
-            ForceModel::Beetstra {} => "Beetstra",
-            ForceModel::PressureGradient {} => "pressureGradient",
-            ForceModel::ViscousStress {} => "viscousStress",
-            ForceModel::Buoyancy {} => "buoyancy",
-            ForceModel::VirtualMass { .. } => "virtualMass",
-            ForceModel::Lift { .. } => "lift",
-        }
-    }
-
     fn drag_choice(&self) -> Option<DragChoice> {
-        match self {
-            ForceModel::DiFelice {} => Some(DragChoice::DiFelice),
-            ForceModel::SchillerNaumann {} => Some(DragChoice::SchillerNaumann),
-            ForceModel::KochHill {} => Some(DragChoice::KochHill),
-            ForceModel::Gidaspow {} => Some(DragChoice::Gidaspow),
-            ForceModel::Beetstra {} => Some(DragChoice::Beetstra),
-            _ => None,
+        match self.kind() {
+            ForceKind::Drag(d) => Some(d),
+            ForceKind::Other(_) => None,
         }
     }
+}
+
+/// The registered drag laws' names, for messages: "DiFelice, SchillerNaumann, ...".
+pub fn drag_names() -> String {
+    DragChoice::ALL
+        .iter()
+        .map(|d| d.name())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn default_true() -> bool {
@@ -211,7 +308,7 @@ impl ForcesConfig {
 
     /// Checks the combination against the model type; errors name the entry and why.
     pub fn validate(&self) -> Result<()> {
-        const DRAG_NAMES: &str = "DiFelice, SchillerNaumann, KochHill, Gidaspow, Beetstra";
+        let drag_names = drag_names();
         // each model at most once
         for (i, f) in self.forces.iter().enumerate() {
             if let Some(j) = self.forces[..i].iter().position(|g| g.name() == f.name()) {
@@ -227,13 +324,13 @@ impl ForcesConfig {
             .collect();
         match drags.as_slice() {
             [] => bail!(
-                "forces: no drag law configured (one of {DRAG_NAMES} is expected); without drag \
+                "forces: no drag law configured (one of {drag_names} is expected); without drag \
                  the fluid and the particles exchange no momentum"
             ),
             [_] => {}
             [a, b, ..] => bail!(
                 "forces[{b}] (\"{}\") is a second drag law after forces[{a}] (\"{}\"): configure \
-                 exactly one of {DRAG_NAMES}",
+                 exactly one of {drag_names}",
                 self.forces[*b].name(),
                 self.forces[*a].name()
             ),
@@ -301,43 +398,6 @@ impl ForcesConfig {
     }
 }
 
-/// The configured drag law, matched once per pass.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum DragChoice {
-    /// Di Felice (1994).
-    DiFelice,
-    /// Schiller-Naumann.
-    SchillerNaumann,
-    /// Koch & Hill (2001).
-    KochHill,
-    /// Gidaspow.
-    Gidaspow,
-    /// Beetstra et al. (2007).
-    Beetstra,
-}
-
-/// A configured non-drag force model.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum OtherForce {
-    PressureGradient,
-    ViscousStress,
-    Buoyancy,
-    VirtualMass { cvm: f64 },
-    Lift { correction: LiftCorrection },
-}
-
-impl OtherForce {
-    fn name(&self) -> &'static str {
-        match self {
-            OtherForce::PressureGradient => "pressureGradient",
-            OtherForce::ViscousStress => "viscousStress",
-            OtherForce::Buoyancy => "buoyancy",
-            OtherForce::VirtualMass { .. } => "virtualMass",
-            OtherForce::Lift { .. } => "lift",
-        }
-    }
-}
-
 /// Samples a per-cell field at a particle: the caller's interpolation plugs in here.
 pub trait FluidSampler: Sync {
     /// Value of the vector field `field` (per cell) at particle `particle`, located in `cell`.
@@ -368,18 +428,8 @@ impl FluidSampler for CellValue {
     }
 }
 
-/// Interpolation by per-particle (cell, weight) lists in CSR form, e.g. the voidage model's.
-#[derive(Debug, Clone, Copy)]
-pub struct WeightedCells<'a> {
-    /// Particle p's entries are `offsets[p]..offsets[p+1]`.
-    pub offsets: &'a [usize],
-    /// Cell of each entry.
-    pub cells: &'a [u32],
-    /// Weight of each entry; a particle's weights sum to 1.
-    pub weights: &'a [f64],
-}
-
-impl FluidSampler for WeightedCells<'_> {
+/// Interpolation by the voidage model's (cell, weight) lists.
+impl FluidSampler for CellWeights<'_> {
     fn vector(&self, particle: usize, _cell: usize, field: &[Vector3<f64>]) -> Vector3<f64> {
         let r = self.offsets[particle]..self.offsets[particle + 1];
         self.cells[r.clone()]
@@ -448,6 +498,11 @@ pub struct ParticleForces {
     pub exchanged: Vec<Vector3<f64>>,
     /// Local forces (pressure gradient, viscous, buoyancy) [N]: reaction is in the fluid equations.
     pub local: Vec<Vector3<f64>>,
+    /// Slip u_f - u_p at the previous evaluation, read and updated by virtual mass (NaN: no
+    /// history; new entries start so). It is per particle slot: a caller that reorders its
+    /// particles between evaluations keeps it as a per-particle property and copies it in and
+    /// out (see `dem_api`).
+    pub slip_history: Vec<Vector3<f64>>,
 }
 
 impl ParticleForces {
@@ -474,8 +529,6 @@ pub struct ForceSet {
     drag: DragChoice,
     others: Vec<OtherForce>,
     fluid_velocity: FluidVelocity,
-    /// Previous slip per particle, only when virtual mass is configured (NaN: no history yet).
-    prev_slip: Option<Vec<Vector3<f64>>>,
 }
 
 impl ForceSet {
@@ -490,24 +543,16 @@ impl ForceSet {
         let others: Vec<OtherForce> = config
             .forces
             .iter()
-            .filter_map(|f| match *f {
-                ForceModel::PressureGradient {} => Some(OtherForce::PressureGradient),
-                ForceModel::ViscousStress {} => Some(OtherForce::ViscousStress),
-                ForceModel::Buoyancy {} => Some(OtherForce::Buoyancy),
-                ForceModel::VirtualMass { cvm } => Some(OtherForce::VirtualMass { cvm }),
-                ForceModel::Lift { correction } => Some(OtherForce::Lift { correction }),
-                _ => None,
+            .filter_map(|f| match f.kind() {
+                ForceKind::Other(o) => Some(o),
+                ForceKind::Drag(_) => None,
             })
             .collect();
-        let needs_history = others
-            .iter()
-            .any(|o| matches!(o, OtherForce::VirtualMass { .. }));
         Ok(Self {
             model_type: config.model_type,
             drag,
             others,
             fluid_velocity: config.fluid_velocity,
-            prev_slip: needs_history.then(Vec::new),
         })
     }
 
@@ -519,6 +564,13 @@ impl ForceSet {
     /// The configured model type.
     pub fn model_type(&self) -> ModelType {
         self.model_type
+    }
+
+    /// Whether a configured model reads the previous slip (`ParticleForces::slip_history`).
+    pub fn needs_slip_history(&self) -> bool {
+        self.others
+            .iter()
+            .any(|o| matches!(o, OtherForce::VirtualMass { .. }))
     }
 
     /// The configured drag law.
@@ -534,8 +586,9 @@ impl ForceSet {
     /// Evaluates every configured force on every particle into `out`.
     ///
     /// `sampler` is used when the case asks for `"fluidVelocity": "interpolated"`; pass
-    /// `&CellValue` otherwise. Virtual mass history follows particle index: keep the order
-    /// between calls (new particles at the end start without history).
+    /// `&CellValue` otherwise. Virtual mass reads and updates `out.slip_history` by particle
+    /// index: keep the order between calls or carry it with the particles (new particles at
+    /// the end start without history).
     pub fn compute<S: FluidSampler>(
         &mut self,
         fluid: &FluidCells,
@@ -557,41 +610,27 @@ impl ForceSet {
             }
         }
         // drag law matched once; each arm is a monomorphic pass
-        match self.drag {
-            DragChoice::DiFelice => drag_pass(&DiFelice, self.model_type, fluid, particles, out),
-            DragChoice::SchillerNaumann => {
-                drag_pass(&SchillerNaumann, self.model_type, fluid, particles, out)
-            }
-            DragChoice::KochHill => drag_pass(&KochHill, self.model_type, fluid, particles, out),
-            DragChoice::Gidaspow => drag_pass(&Gidaspow, self.model_type, fluid, particles, out),
-            DragChoice::Beetstra => drag_pass(&Beetstra, self.model_type, fluid, particles, out),
-        }
+        self.drag.pass(self.model_type, fluid, particles, out);
         zero(&mut out.exchanged);
         zero(&mut out.local);
         for other in &self.others {
             match *other {
-                OtherForce::PressureGradient => {
+                OtherForce::PressureGradient {} => {
                     let g = fluid.grad_p.context("pressureGradient: no gradP field")?;
                     local_pass(particles, &mut out.local, |_, c, vp| {
                         pressure_gradient::force(vp, g[c])
                     })
                 }
-                OtherForce::ViscousStress => {
+                OtherForce::ViscousStress {} => {
                     let t = fluid.div_tau.context("viscousStress: no divTau field")?;
                     local_pass(particles, &mut out.local, |_, c, vp| {
                         viscous_stress::force(vp, t[c])
                     })
                 }
-                OtherForce::Buoyancy => local_pass(particles, &mut out.local, |_, _, vp| {
+                OtherForce::Buoyancy {} => local_pass(particles, &mut out.local, |_, _, vp| {
                     buoyancy::force(vp, fluid.rho, fluid.gravity)
                 }),
-                OtherForce::VirtualMass { cvm } => {
-                    let prev = self
-                        .prev_slip
-                        .as_mut()
-                        .context("virtualMass: slip history missing")?;
-                    virtual_mass_pass(cvm, fluid, particles, prev, out)
-                }
+                OtherForce::VirtualMass { cvm } => virtual_mass_pass(cvm, fluid, particles, out),
                 OtherForce::Lift { correction } => {
                     let w = fluid.vorticity.context("lift: no vorticity field")?;
                     lift_pass(correction, fluid, particles, w, out)
@@ -633,11 +672,11 @@ impl ForceSet {
         );
         for other in &self.others {
             let (need, have) = match other {
-                OtherForce::PressureGradient => ("gradP", fluid.grad_p.is_some()),
-                OtherForce::ViscousStress => ("divTau", fluid.div_tau.is_some()),
+                OtherForce::PressureGradient {} => ("gradP", fluid.grad_p.is_some()),
+                OtherForce::ViscousStress {} => ("divTau", fluid.div_tau.is_some()),
                 OtherForce::Lift { .. } => ("vorticity", fluid.vorticity.is_some()),
                 OtherForce::VirtualMass { .. } => ("dt", fluid.dt > 0.0 && fluid.dt.is_finite()),
-                OtherForce::Buoyancy => ("gravity", true),
+                OtherForce::Buoyancy {} => ("gravity", true),
             };
             ensure!(
                 have,
@@ -680,12 +719,6 @@ impl ForceSet {
         }
         Ok(())
     }
-}
-
-/// Sphere volume from its radius.
-#[inline]
-pub fn sphere_volume(radius: f64) -> f64 {
-    4.0 / 3.0 * PI * radius * radius * radius
 }
 
 fn zero(v: &mut [Vector3<f64>]) {
@@ -772,17 +805,16 @@ fn virtual_mass_pass(
     cvm: f64,
     fluid: &FluidCells,
     particles: &ParticleInputs,
-    prev: &mut Vec<Vector3<f64>>,
     out: &mut ParticleForces,
 ) {
     let n = particles.cell.len();
     // new particles start without history
-    prev.resize(n, Vector3::repeat(f64::NAN));
-    prev.truncate(n);
+    out.slip_history.resize(n, Vector3::repeat(f64::NAN));
+    out.slip_history.truncate(n);
     let uf = &out.fluid_velocity;
     out.exchanged
         .par_iter_mut()
-        .zip(prev.par_iter_mut())
+        .zip(out.slip_history.par_iter_mut())
         .enumerate()
         .with_min_len(PAR_MIN_LEN)
         .for_each(|(p, (f, prev))| {
