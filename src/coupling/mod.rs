@@ -1,6 +1,10 @@
 //! The Rust half of the CFD-DEM coupling: the fluid mesh as OpenFOAM wrote it, particles
 //! located in its cells, voidage, fluid-particle forces, averaging onto cells, and the MPI link
 //! to the OpenFOAM side.
+//!
+//! Imports: `formulas`, `io` (the case), and `dem` only through [`dem_api`] (every call that
+//! reads or changes DEM state) and in the driver's output stage (VTK, wall loads); the models
+//! (`mesh`, `locate`, `weights`, `voidage`, `forces`, `averaging`) import nothing from `dem`.
 
 pub mod averaging;
 pub mod case_check;
