@@ -182,7 +182,11 @@ fn model_type_mismatch_is_refused_by_check_and_by_both_sides() {
         "constant/couplingProperties has `model B;`",
         "DEM/dem.json has `coupling.forces.modelType` \"A\"",
     ] {
-        assert!(!c.ok && c.log.contains(needle), "check: no `{needle}`:\n{}", c.log);
+        assert!(
+            !c.ok && c.log.contains(needle),
+            "check: no `{needle}`:\n{}",
+            c.log
+        );
     }
     let r = sh(
         &case,

@@ -6,9 +6,7 @@
 //! C = (1 - 0.3314 sqrt(beta)) exp(-Re/10) + 0.3314 sqrt(beta) (Re <= 40),
 //! C = 0.0524 sqrt(beta Re) (Re > 40), Re = d |u_r| / nu, beta = d gamma / (2 |u_r|).
 
-use foamdem::coupling::forces::{
-    CellValue, FluidCells, ForceSet, ParticleForces, ParticleInputs,
-};
+use foamdem::coupling::forces::{CellValue, FluidCells, ForceSet, ParticleForces, ParticleInputs};
 use nalgebra::Vector3;
 
 const GAMMA: f64 = 10.0; // shear rate [1/s]
@@ -97,7 +95,10 @@ fn saffman_lift_on_a_linear_shear_matches_saffmans_formula() {
             "particle {k}: lift {f:?}, Saffman {}",
             sign * saffman
         );
-        assert!(f.x.abs() <= 1e-15 * saffman && f.z.abs() <= 1e-15 * saffman, "{f:?}");
+        assert!(
+            f.x.abs() <= 1e-15 * saffman && f.z.abs() <= 1e-15 * saffman,
+            "{f:?}"
+        );
     }
 }
 
@@ -126,7 +127,13 @@ fn mei_corrected_lift_on_a_linear_shear_matches_meis_ratio() {
             "figure: lift/mei_ratio[Re={re}] = {ratio:.9}; reference {c:.9} (Mei 1992); tolerance 1e-12 rel; {}",
             if (ratio - c).abs() <= 1e-12 * c { "pass" } else { "MISS" }
         );
-        assert!((ratio - c).abs() <= 1e-12 * c, "Re {re}: ratio {ratio} vs {c}");
-        assert!(mei.exchanged[k].y > 0.0, "lagging sphere lifted towards faster fluid");
+        assert!(
+            (ratio - c).abs() <= 1e-12 * c,
+            "Re {re}: ratio {ratio} vs {c}"
+        );
+        assert!(
+            mei.exchanged[k].y > 0.0,
+            "lagging sphere lifted towards faster fluid"
+        );
     }
 }

@@ -35,14 +35,23 @@ fn test_bodies() -> Vec<(String, String)> {
 #[test]
 fn every_registered_model_has_its_equation_and_a_test() {
     let bodies = test_bodies();
-    assert!(REGISTRY.len() >= 10, "registry has {} models", REGISTRY.len());
+    assert!(
+        REGISTRY.len() >= 10,
+        "registry has {} models",
+        REGISTRY.len()
+    );
     for m in REGISTRY {
         // the case's name parses to a model of that name and role
         let json = format!(r#"{{"model": "{}"}}"#, m.name);
         let parsed: ForceModel = serde_json::from_str(&json)
             .unwrap_or_else(|e| panic!("{}: does not parse: {e}", m.name));
         assert_eq!(parsed.name(), m.name);
-        assert_eq!(matches!(parsed.kind(), ForceKind::Drag(_)), m.drag, "{}", m.name);
+        assert_eq!(
+            matches!(parsed.kind(), ForceKind::Drag(_)),
+            m.drag,
+            "{}",
+            m.name
+        );
 
         // the file is headed by a doc comment with the model's force equation
         let text = std::fs::read_to_string(root().join(m.file))

@@ -111,5 +111,8 @@ fn virtual_mass_follows_the_particles_through_a_reordering_neighbour_build() {
         }
     }
     // every interval ended with a build that really permuted the particles
-    assert_eq!(reordered, 4, "the forced neighbour builds did not reorder the particles");
+    assert_eq!(
+        reordered, 4,
+        "the forced neighbour builds did not reorder the particles"
+    );
 }

@@ -37,7 +37,10 @@ pub fn parse_coupling_properties(text: &str, file: &Path) -> Result<CouplingProp
             (Some("model"), Some(v)) => out.model = Some(v.to_string()),
             (Some("couplingTime"), Some(v)) => {
                 out.coupling_time = Some(v.parse().with_context(|| {
-                    format!("{}: couplingTime {v}: expected a number (s)", file.display())
+                    format!(
+                        "{}: couplingTime {v}: expected a number (s)",
+                        file.display()
+                    )
                 })?)
             }
             _ => {}

@@ -78,7 +78,13 @@ pub fn register_slip_history(sim: &mut Simulation) -> PropertyId {
 /// The particles' fluid cells from the last exchange (-1: none yet, or outside) into `cells`.
 pub fn read_cells(sim: &Simulation, props: &CouplingProps, cells: &mut Vec<i64>) {
     cells.clear();
-    cells.extend(sim.particles.props.scalar(props.cell).iter().map(|c| *c as i64));
+    cells.extend(
+        sim.particles
+            .props
+            .scalar(props.cell)
+            .iter()
+            .map(|c| *c as i64),
+    );
 }
 
 /// Stores the located cells on the particles.
@@ -94,7 +100,8 @@ pub fn write_cells(sim: &mut Simulation, props: &CouplingProps, cells: &[i64]) {
 pub fn read_slip_history(sim: &Simulation, id: PropertyId, out: &mut ParticleForces) {
     let h = sim.particles.props.vector(id);
     out.slip_history.clear();
-    out.slip_history.extend_from_slice(&h[..sim.particles.len()]);
+    out.slip_history
+        .extend_from_slice(&h[..sim.particles.len()]);
 }
 
 /// Stores the updated slip history back on the particles, so it follows the next reorder.

@@ -259,17 +259,14 @@ impl<'a> Coupling<'a> {
             radius: p.radius,
         };
         match self.forces.fluid_velocity() {
-            FluidVelocity::Cell => {
-                self.forces
-                    .compute(&fc, &pin, &CellValue, &mut self.pforces)?
-            }
+            FluidVelocity::Cell => self
+                .forces
+                .compute(&fc, &pin, &CellValue, &mut self.pforces)?,
             // "interpolated": averaged over the particle with the voidage model's weights
-            FluidVelocity::Interpolated => self.forces.compute(
-                &fc,
-                &pin,
-                &self.voidage.weights(),
-                &mut self.pforces,
-            )?,
+            FluidVelocity::Interpolated => {
+                self.forces
+                    .compute(&fc, &pin, &self.voidage.weights(), &mut self.pforces)?
+            }
         }
         if let Some(h) = self.props.slip_history {
             dem_api::write_slip_history(sim, h, &self.pforces);

@@ -473,8 +473,13 @@ impl Link {
             Some(PressureModel::B) => MODEL_B,
             None => MODEL_UNCHECKED,
         };
-        let reply: [i64; HELLO_REPLY_LEN] =
-            [MAGIC, dem.protocol_version, status, local.size() as i64, dem_model];
+        let reply: [i64; HELLO_REPLY_LEN] = [
+            MAGIC,
+            dem.protocol_version,
+            status,
+            local.size() as i64,
+            dem_model,
+        ];
         for r in 0..n_ranks {
             inter
                 .process_at_rank(r as i32)
@@ -551,7 +556,10 @@ impl Link {
                      formulation (A: the fluid carries -alpha grad p and the particles get the \
                      pressure-gradient force; B: the fluid carries -grad p), else the pressure \
                      gradient is counted twice or not at all",
-                    of_case.join("constant").join("couplingProperties").display(),
+                    of_case
+                        .join("constant")
+                        .join("couplingProperties")
+                        .display(),
                     dem.input.display()
                 );
             }

@@ -82,7 +82,9 @@ mod tests {
         let t = lit.trim().replace('_', "");
         match t.strip_prefix("0x") {
             Some(h) => i64::from_str_radix(h, 16).unwrap() as f64,
-            None => t.parse::<f64>().unwrap_or_else(|_| panic!("not a number: {lit}")),
+            None => t
+                .parse::<f64>()
+                .unwrap_or_else(|_| panic!("not a number: {lit}")),
         }
     }
 

@@ -23,13 +23,12 @@
 
 pub mod implicit_drag;
 
+use super::weights::CellWeights;
+pub use crate::formulas::sphere_volume;
 use anyhow::{bail, ensure, Context, Result};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::Deserialize;
-pub use crate::formulas::sphere_volume;
-use super::weights::CellWeights;
-
 
 /// Cell index of a particle outside the fluid mesh: it gets no fluid force.
 pub const OUTSIDE: u32 = u32::MAX;
