@@ -1,0 +1,157 @@
+//! Every call the coupled run makes into the DEM's internals, in one place: the per-particle
+//! properties the coupling registers (they follow the neighbour build's reorders), the
+//! external force and the exact per-step drag, and the DEM's advance. When the DEM's API changes
+//! only this file changes.
+//!
+//! May import `dem`; the rest of `coupling` reaches the DEM only through here.
+
+use crate::coupling::forces::{ParticleForces, OUTSIDE};
+use crate::dem::integration::ImplicitDrag;
+use crate::dem::particles::V3;
+use crate::dem::sim::{ExternalForces, Simulation};
+use crate::dem::state::Prop;
+use anyhow::Result;
+
+/// Handles of the per-particle properties the coupling keeps on the DEM's particles.
+#[derive(Debug, Clone, Copy)]
+pub struct CouplingProps {
+    /// Total fluid force on the particle [N] (monitor, VTK).
+    pub fluid_force: Prop<V3>,
+    /// Fluid cell of the particle, OUTSIDE if none (the locator's start for the next walk).
+    pub cell: Prop<u32>,
+    /// Drag coefficient beta [kg/s], integrated exactly in each DEM half kick.
+    pub beta: Prop<f64>,
+    /// Fluid velocity at the particle [m/s], the drag's target.
+    pub fluid_velocity: Prop<V3>,
+    /// The non-drag fluid force [N], added every DEM step.
+    pub other_force: Prop<V3>,
+    /// Slip u_f - u_p at the previous exchange (virtual mass only; NaN: no history yet).
+    pub slip_history: Option<Prop<V3>>,
+}
+
+/// The particle state the coupling reads, flat arrays in the DEM's current order.
+#[derive(Debug, Clone, Copy)]
+pub struct ParticleView<'a> {
+    /// Centres [m].
+    pub x: &'a [V3],
+    /// Velocities [m/s].
+    pub v: &'a [V3],
+    /// Radii [m].
+    pub radius: &'a [f64],
+}
+
+/// The particles' positions, velocities and radii.
+pub fn view(sim: &Simulation) -> ParticleView<'_> {
+    let p = &sim.particles;
+    ParticleView {
+        x: &p.x,
+        v: &p.v,
+        radius: &p.radius,
+    }
+}
+
+/// Registers the coupling's per-particle properties and hands the DEM the external force and
+/// the implicit drag (with the drag-impulse sums that give the fluid the interval's mean drag).
+/// `slip_history`: whether a model needs the previous slip (virtual mass).
+pub fn register(sim: &mut Simulation, slip_history: bool) -> Result<CouplingProps> {
+    let n = sim.particles.len();
+    let props = &mut sim.particles.props;
+    let impulse = props.register("_drag_impulse", V3::zeros(), false, n)?;
+    let p = CouplingProps {
+        fluid_force: props.register("fluid_force", V3::zeros(), true, n)?,
+        cell: props.register("cell", OUTSIDE, true, n)?,
+        beta: props.register("drag_beta", 0.0, true, n)?,
+        fluid_velocity: props.register("fluid_velocity", V3::zeros(), true, n)?,
+        // the external force holds the non-drag part; drag goes through the implicit kick
+        other_force: props.register("_fluid_force_other", V3::zeros(), false, n)?,
+        slip_history: if slip_history {
+            Some(register_slip_history(sim)?)
+        } else {
+            None
+        },
+    };
+    sim.set_external_forces(ExternalForces {
+        force: p.other_force,
+        implicit_drag: Some(ImplicitDrag {
+            beta: p.beta,
+            fluid_velocity: p.fluid_velocity,
+            impulse,
+        }),
+    });
+    Ok(p)
+}
+
+/// Registers the previous-slip property of virtual mass (NaN for particles without history).
+pub fn register_slip_history(sim: &mut Simulation) -> Result<Prop<V3>> {
+    let n = sim.particles.len();
+    sim.particles
+        .props
+        .register("fluid_slip_previous", V3::repeat(f64::NAN), false, n)
+}
+
+/// The particles' fluid cells from the last exchange (-1: none yet, or outside) into `cells`.
+pub fn read_cells(sim: &Simulation, props: &CouplingProps, cells: &mut Vec<i64>) {
+    cells.clear();
+    cells.extend(
+        sim.particles
+            .props
+            .get(props.cell)
+            .iter()
+            .map(|&c| if c == OUTSIDE { -1 } else { c as i64 }),
+    );
+}
+
+/// Stores the located cells on the particles.
+pub fn write_cells(sim: &mut Simulation, props: &CouplingProps, cells: &[i64]) {
+    let stored = sim.particles.props.get_mut(props.cell);
+    for (p, c) in stored.iter_mut().zip(cells) {
+        *p = if *c < 0 { OUTSIDE } else { *c as u32 };
+    }
+}
+
+/// Copies the slip history of the particles (in their current order) into `out`, the array the
+/// virtual-mass pass reads and updates.
+pub fn read_slip_history(sim: &Simulation, id: Prop<V3>, out: &mut ParticleForces) {
+    let h = sim.particles.props.get(id);
+    out.slip_history.clear();
+    out.slip_history
+        .extend_from_slice(&h[..sim.particles.len()]);
+}
+
+/// Stores the updated slip history back on the particles, so it follows the next reorder.
+pub fn write_slip_history(sim: &mut Simulation, id: Prop<V3>, out: &ParticleForces) {
+    let n = sim.particles.len();
+    sim.particles.props.get_mut(id)[..n].copy_from_slice(&out.slip_history[..n]);
+}
+
+/// Hands the fluid forces to the DEM for the coming interval: the total (for output), the
+/// non-drag part as external force, beta and u_f for the exact drag.
+pub fn write_forces(sim: &mut Simulation, props: &CouplingProps, f: &ParticleForces) {
+    let n = sim.particles.len();
+    let pp = &mut sim.particles.props;
+    for (p, t) in pp.get_mut(props.fluid_force)[..n].iter_mut().enumerate() {
+        *t = f.total(p);
+    }
+    for (p, o) in pp.get_mut(props.other_force)[..n].iter_mut().enumerate() {
+        *o = f.exchanged[p] + f.local[p];
+    }
+    pp.get_mut(props.beta)[..n].copy_from_slice(&f.beta[..n]);
+    pp.get_mut(props.fluid_velocity)[..n].copy_from_slice(&f.fluid_velocity[..n]);
+}
+
+/// The total fluid force on each particle from the last exchange.
+pub fn fluid_forces<'a>(sim: &'a Simulation, props: &CouplingProps) -> &'a [V3] {
+    sim.particles.props.get(props.fluid_force)
+}
+
+/// The mean drag force of every particle over the interval just advanced [N] (its drag impulse
+/// over the interval's length), or None before the first interval or without implicit drag.
+pub fn take_mean_drag(sim: &mut Simulation) -> Option<Vec<V3>> {
+    let (impulse, span) = sim.take_drag_impulse().filter(|d| d.1 > 0.0)?;
+    Some(impulse.iter().map(|j| j / span).collect())
+}
+
+/// Advances the DEM over one coupling interval, fluid forces held.
+pub fn advance(sim: &mut Simulation, steps: u64) -> Result<()> {
+    sim.advance(steps)
+}
