@@ -1,13 +1,16 @@
 //! The coupled run: the DEM side of `mpirun -np N demPimpleFoam -parallel : -np 1 foamdem run`.
 //!
 //! Every coupling step, in named physical steps:
-//!   receive the fluid fields (U, grad p, div tau, nu) for the interval that starts now;
+//!   receive the fluid fields (U, grad p, div tau, nu, curl U) for the interval that starts now;
 //!   locate the particles in the fluid cells (walk from the last cell);
 //!   voidage: particle volume onto cells, alpha = 1 - Vp/Vcell (floored);
 //!   fluid forces on every particle (drag law, pressure gradient, ... as configured);
 //!   averaging: Us, Ksl and the explicit remainder per cell (Newton's third law);
 //!   send alpha, Ksl, Us, explicit force density to OpenFOAM, which solves the interval
-//!   while the DEM advances its N steps.
+//!   while the DEM advances its N steps;
+//!   output: VTK when due and the monitor line.
+//! Each is a function of its own with its own timer; `drive` calls them in this order. Every
+//! call into the DEM goes through `dem_api`.
 //! Over the interval the non-drag fluid forces are held fixed; drag is beta (u_f - v) with
 //! beta and u_f from the exchange and v the particle's velocity at each DEM step, integrated
 //! exactly in every half kick, so fine particles whose relaxation time m/beta is shorter than
