@@ -42,7 +42,7 @@ fn virtual_mass_follows_the_particles_through_a_reordering_neighbour_build() {
         );
     }
     sim.start().unwrap();
-    let history = dem_api::register_slip_history(&mut sim);
+    let history = dem_api::register_slip_history(&mut sim).unwrap();
     let mut set = ForceSet::from_json(&format!(
         r#"{{"modelType": "B", "forces": [{{"model": "SchillerNaumann"}}, {{"model": "buoyancy"}},
             {{"model": "virtualMass", "Cvm": {CVM}}}]}}"#
@@ -105,7 +105,7 @@ fn virtual_mass_follows_the_particles_through_a_reordering_neighbour_build() {
         for x in sim.particles.x.iter_mut() {
             *x = -*x;
         }
-        sim.nbr.build(&mut sim.particles, &sim.domain).unwrap();
+        sim.refresh_forces().unwrap(); // a forced neighbour build: it sorts the particles
         if sim.particles.id != before {
             reordered += 1;
         }
