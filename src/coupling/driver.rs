@@ -80,6 +80,7 @@ fn drive(
     let locator = Locator::new(Arc::new(link.mesh.clone()));
     let mut voidage = Voidage::new(&spec.voidage, n_cells)
         .with_context(|| format!("{file}: at `coupling.voidage`"))?;
+    let mut smoother = crate::coupling::smoothing::Smoother::from_case(&paths.case_dir, &link.mesh)?;
 
     // per-particle state the coupling needs, registered so it follows reorders
     let n = sim.particles.len();
@@ -198,7 +199,7 @@ fn drive(
             gravity,
             dt: spec.coupling_time,
             u: &u,
-            eps: voidage.alpha(),
+            eps: match smoother.as_mut() { Some(s) => s.voidage(voidage.alpha()), None => voidage.alpha() },
             grad_p: Some(&grad_p),
             div_tau: Some(&div_tau),
             vorticity: None,
@@ -271,6 +272,7 @@ fn drive(
                 -exch.f_explicit[c][2],
             ];
         }
+        if let Some(s) = smoother.as_mut() { s.exchange(&mut out, &u); }
         sim.timers.add("averaging", t.elapsed());
 
         let t = Instant::now();

@@ -12,4 +12,6 @@ pub mod locate;
 pub mod mesh;
 #[cfg(feature = "mpi")]
 pub mod prescribed;
+#[cfg(feature = "mpi")]
+pub mod smoothing;
 pub mod voidage;
