@@ -59,7 +59,7 @@ pub struct Smoother {
 }
 
 /// `key value;` of an OpenFOAM dictionary file, comments removed; None when absent.
-fn dict_entry(text: &str, key: &str) -> Option<String> {
+pub(crate) fn dict_entry(text: &str, key: &str) -> Option<String> {
     text.lines()
         .map(|l| l.split("//").next().unwrap_or(""))
         .find_map(|l| {
@@ -99,6 +99,10 @@ impl Smoother {
         if length == 0.0 {
             return Ok(None);
         }
+        eprintln!(
+            "coupled: exchange fields smoothed, bandwidth {length:.3e} m in {steps} implicit steps ({})",
+            path.display()
+        );
         Ok(Some(Smoother::new(mesh, length, steps as usize)))
     }
 

@@ -19,7 +19,7 @@ Per velocity step (window: the last 1.0 s of each 2 s step, OpenFOAM time):
   noise   = sd of dp(t) - its 50 ms centred running mean, over W'/A, and the lag-1
             autocorrelation of that high-passed series (consecutive fluid steps)
 Writes post/profile_<U>.dat, post/layers_<U>.dat, post/summary.dat, post/side.dat and prints
-figure lines. Usage: post.py MESH (2d or 3d; the name in the figure lines).
+figure lines. Usage: figures.py MESH (2d or 3d; the name in the figure lines).
 """
 import base64
 import glob
@@ -180,7 +180,8 @@ def main():
                 f.write("%.5f %.5f\n" % (0.5 * (fine[k] + fine[k + 1]), v))
         with open("post/layers_%s.dat" % tag, "w") as f:
             for k, v in enumerate(lay):
-                f.write("%.5f %.5f %.5f\n" % (cells[k], cells[k + 1], v))
+                # as a step line: the layer's value at its bottom and top face
+                f.write("%.5f %.5f\n%.5f %.5f\n" % (cells[k], v, cells[k + 1], v))
         mid = [v for k, v in enumerate(prof) if 0.25 * h <= 0.5 * (fine[k] + fine[k + 1]) <= 0.75 * h]
         eps_mid = 1 - mean(mid)
         # alternation of the cell-layer profile in the fluidised part
