@@ -69,10 +69,7 @@ int main(int argc, char *argv[])
         {
             pShare = alpha;
         }
-        if (ddtAlpha)
-        {
-            dAlphaDt = fvc::ddt(alpha);
-        }
+        #include "dAlphaDt.H"
 
         while (pimple.loop())
         {

@@ -22,6 +22,11 @@ const bool modelA = (couplingModel == "A");
 
 // d(alpha)/dt in continuity: exact, but stiff with coarse voidage fields
 const bool ddtAlpha(couplingProperties.getOrDefault<bool>("ddtAlpha", true));
+// ... from the particles' volume flux instead of alpha's time difference (dAlphaDt.H)
+const bool ddtAlphaParticleFlux
+(
+    couplingProperties.getOrDefault<bool>("ddtAlphaParticleFlux", false)
+);
 
 // fExplicit/rho in momentum, for forces the DEM side does not write as Ksl (U - Us)
 const bool explicitSource(couplingProperties.getOrDefault<bool>("explicitSource", true));
@@ -50,5 +55,6 @@ const dimensionedScalar rho("rho", dimDensity, couplingProperties.get<scalar>("r
     }
     Info<< "Coupling: model " << couplingModel << ", " << nSub
         << " fluid step(s) per coupling step, ddtAlpha " << ddtAlpha
+        << ", ddtAlphaParticleFlux " << ddtAlphaParticleFlux
         << ", explicitSource " << explicitSource << nl << endl;
 }
