@@ -80,9 +80,8 @@ fn drive(
     let locator = Locator::new(Arc::new(link.mesh.clone()));
     let mut voidage = Voidage::new(&spec.voidage, n_cells)
         .with_context(|| format!("{file}: at `coupling.voidage`"))?;
-    let mut smoother = crate::coupling::smoothing::Smoother::from_case(&paths.case_dir, &link.mesh)?;
-    let mut kernel = crate::coupling::particle_voidage::ParticleVoidage::from_case(&paths.case_dir, &link.mesh)?;
-    anyhow::ensure!(kernel.is_none() || !matches!(forces.fluid_velocity(), FluidVelocity::Cell), "constant/couplingProperties sets particleVoidageLength, but {file} has `coupling.forces.fluidVelocity` \"cell\": expected \"interpolated\" (the drag samples the particle-centred voidage)");
+    let mut smoother =
+        crate::coupling::smoothing::Smoother::from_case(&paths.case_dir, &link.mesh)?;
 
     // per-particle state the coupling needs, registered so it follows reorders
     let n = sim.particles.len();
@@ -201,7 +200,10 @@ fn drive(
             gravity,
             dt: spec.coupling_time,
             u: &u,
-            eps: match smoother.as_mut() { Some(s) => s.voidage(voidage.alpha()), None => voidage.alpha() },
+            eps: match smoother.as_mut() {
+                Some(s) => s.voidage(voidage.alpha()),
+                None => voidage.alpha(),
+            },
             grad_p: Some(&grad_p),
             div_tau: Some(&div_tau),
             vorticity: None,
@@ -214,11 +216,6 @@ fn drive(
         match forces.fluid_velocity() {
             FluidVelocity::Cell => forces.compute(&fc, &pin, &CellValue, &mut pforces)?,
             // "interpolated": averaged over the particle with the voidage model's weights
-            FluidVelocity::Interpolated if kernel.is_some() => {
-                let k = kernel.as_mut().expect("checked");
-                k.compute(&sim.particles.x, &sim.particles.radius, &cells_u32, fc.eps);
-                forces.compute(&fc, &pin, &k.sampler(fc.u, fc.eps), &mut pforces)?
-            }
             FluidVelocity::Interpolated => {
                 let w = voidage.weights();
                 let s = WeightedCells {
@@ -279,7 +276,9 @@ fn drive(
                 -exch.f_explicit[c][2],
             ];
         }
-        if let Some(s) = smoother.as_mut() { s.exchange(&mut out, &u); }
+        if let Some(s) = smoother.as_mut() {
+            s.exchange(&mut out, &u);
+        }
         sim.timers.add("averaging", t.elapsed());
 
         let t = Instant::now();

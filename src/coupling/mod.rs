@@ -11,8 +11,6 @@ pub mod link;
 pub mod locate;
 pub mod mesh;
 #[cfg(feature = "mpi")]
-pub mod particle_voidage;
-#[cfg(feature = "mpi")]
 pub mod prescribed;
 #[cfg(feature = "mpi")]
 pub mod smoothing;

@@ -59,13 +59,18 @@ pub struct Smoother {
 }
 
 /// `key value;` of an OpenFOAM dictionary file, comments removed; None when absent.
-pub(crate) fn dict_entry(text: &str, key: &str) -> Option<String> {
+fn dict_entry(text: &str, key: &str) -> Option<String> {
     text.lines()
         .map(|l| l.split("//").next().unwrap_or(""))
         .find_map(|l| {
             let mut w = l.split_whitespace();
-            (w.next() == Some(key))
-                .then(|| w.collect::<Vec<_>>().join(" ").trim_end_matches(';').trim().to_string())
+            (w.next() == Some(key)).then(|| {
+                w.collect::<Vec<_>>()
+                    .join(" ")
+                    .trim_end_matches(';')
+                    .trim()
+                    .to_string()
+            })
         })
 }
 
@@ -83,7 +88,11 @@ impl Smoother {
                     _ => bail!(
                         "{}: {key} is `{v}`: expected a number >= 0 ({})",
                         path.display(),
-                        if key == "smoothingLength" { "metres; 0 is off" } else { "a whole count >= 1" }
+                        if key == "smoothingLength" {
+                            "metres; 0 is off"
+                        } else {
+                            "a whole count >= 1"
+                        }
                     ),
                 },
             }
@@ -118,8 +127,8 @@ impl Smoother {
         for c in 0..n {
             for &f in mesh.cell_faces(c) {
                 if let Some(o) = mesh.other_cell(f as usize, c as u32) {
-                    let w = k * areas[f as usize].norm()
-                        / (centres[o as usize] - centres[c]).norm();
+                    let w =
+                        k * areas[f as usize].norm() / (centres[o as usize] - centres[c]).norm();
                     diag[c] += w;
                     col.push(o);
                     coef.push(w);
