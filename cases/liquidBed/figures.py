@@ -10,7 +10,9 @@ Per velocity step (window: the last 1.0 s of each 2 s step, OpenFOAM time):
             form, as issue 16 uses it), u_i = u_t 10^(-d/D) (wall effect), u_t the terminal
             velocity with Schiller & Naumann's drag (../../../shared/VALIDATION.md)
   dp      = rho (p_inlet - p_outlet) against W'/A = N V_p (rho_p - rho) g / A
-  floor   = the particles' mean load on the floor wall (monitor column floor_Fz) over W'
+  floor   = the particles' mean load on the floor wall (monitor column floor_Fz) over W';
+            compared above 2 U_mf (Wen & Yu: U_mf = 0.0217 m/s)
+  floor layer excess = phi of the first cell layer - phi of the second (above 2 U_mf)
   layers  = solid fraction per cell layer (same slab cut, slabs = the cell layers); the
             alternation measure is the second difference D_k = phi_k - (phi_k-1 + phi_k+1)/2
             of the time-mean profile over the layers inside 0.1 H .. 0.8 H; its noise is the
@@ -19,7 +21,8 @@ Per velocity step (window: the last 1.0 s of each 2 s step, OpenFOAM time):
   noise   = sd of dp(t) - its 50 ms centred running mean, over W'/A, and the lag-1
             autocorrelation of that high-passed series (consecutive fluid steps)
 Writes post/profile_<U>.dat, post/layers_<U>.dat, post/summary.dat, post/side.dat and prints
-figure lines. Usage: figures.py MESH (2d or 3d; the name in the figure lines).
+figure lines. Usage: figures.py LABEL (2d or 3d, optionally -SETTINGS: the mesh and the name in the
+figure lines).
 """
 import base64
 import glob
@@ -115,7 +118,7 @@ def snapshots():
 
 
 def mesh_layers():
-    n = {"2d": 30, "3d": 20}[MESH]
+    n = {"2d": 30, "3d": 20}[MESH.split("-")[0]]
     return 0.12 / n
 
 
@@ -151,6 +154,9 @@ def main():
     re_t = u_t * D / NU
     n_rz = 4.45 * re_t ** -0.1
     u_i = u_t * 10 ** (-D / WIDTH)
+    # Wen & Yu: Re_mf = sqrt(33.7^2 + 0.0408 Ar) - 33.7
+    ar = RHO * (RHO_P - RHO) * G * D ** 3 / (RHO * NU) ** 2
+    u_mf = (math.sqrt(33.7 ** 2 + 0.0408 * ar) - 33.7) * NU / D
 
     snaps = snapshots()
     dz_cell = mesh_layers()
@@ -228,12 +234,18 @@ def main():
         ok3 = abs(e3) <= 0.03
         figure("dp_U%s" % tag, "%.1f" % dpm, "Pa", "%.1f" % wa, "W'/A, buoyant weight over the area",
                "3%% (%+.1f%%)" % (100 * e3), ok3)
-        above = u > 2 * 0.0303
+        above = u > 2 * u_mf
         okf = floor <= 0.01 if above else True
         figure("floor_load_U%s" % tag, "%.4f" % floor, "of W'", "0" if above else "-",
                "issue 16: at most 1% above 2 U_mf" if above else "below 2 U_mf: not compared",
                "0.01" if above else "none", okf) if above else \
             print("liquidBed/%s/floor_load_U%s = %.4f of W' (below 2 U_mf, not compared)" % (MESH, tag, floor))
+        # the floor layer: no packed region the layer above has not (issue 16)
+        excess = lay[0] - lay[1]
+        if above:
+            figure("floor_layer_excess_U%s" % tag, "%.3f" % excess, "(solid fraction, first cell layer - second)",
+                   "0", "issue 16: no packed floor layer", "0.05", excess <= 0.05)
+            all_ok = all_ok and excess <= 0.05
         oka = alt <= 2 * noise if dk else False
         figure("layer_alternation_U%s" % tag, "%.4f" % alt, "(rms second difference of cell-layer solid fraction)",
                "%.4f" % noise, "its standard error from 0.2 s blocks, %d layers" % len(dk), "2 x noise", oka)
