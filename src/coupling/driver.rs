@@ -82,13 +82,6 @@ fn drive(
         .with_context(|| format!("{file}: at `coupling.voidage`"))?;
     let mut smoother =
         crate::coupling::smoothing::Smoother::from_case(&paths.case_dir, &link.mesh)?;
-    let mut linear =
-        crate::coupling::linear_sampler::LinearSampler::from_case(&paths.case_dir, &link.mesh)?;
-    anyhow::ensure!(
-        linear.is_none() || !matches!(forces.fluid_velocity(), FluidVelocity::Cell),
-        "constant/couplingProperties sets linearDragSampling on, but {file} has \
-         `coupling.forces.fluidVelocity` \"cell\": expected \"interpolated\""
-    );
 
     // per-particle state the coupling needs, registered so it follows reorders
     let n = sim.particles.len();
@@ -223,11 +216,6 @@ fn drive(
         match forces.fluid_velocity() {
             FluidVelocity::Cell => forces.compute(&fc, &pin, &CellValue, &mut pforces)?,
             // "interpolated": averaged over the particle with the voidage model's weights
-            FluidVelocity::Interpolated if linear.is_some() => {
-                let l = linear.as_mut().expect("checked");
-                l.compute(fc.eps, fc.u, &sim.particles.x);
-                forces.compute(&fc, &pin, &*l, &mut pforces)?
-            }
             FluidVelocity::Interpolated => {
                 let w = voidage.weights();
                 let s = WeightedCells {

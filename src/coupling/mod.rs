@@ -8,8 +8,6 @@ pub mod driver;
 pub mod forces;
 #[cfg(feature = "mpi")]
 pub mod link;
-#[cfg(feature = "mpi")]
-pub mod linear_sampler;
 pub mod locate;
 pub mod mesh;
 #[cfg(feature = "mpi")]
