@@ -1,13 +1,15 @@
 #include "bedInletPressureFvPatchScalarField.H"
 #include "addToRunTimeSelectionTable.H"
 #include "volFields.H"
+#include "IOdictionary.H"
 
 Foam::bedInletPressureFvPatchScalarField::bedInletPressureFvPatchScalarField
 (
     const fvPatch& p, const DimensionedField<scalar, volMesh>& iF
 )
 :
-    zeroGradientFvPatchScalarField(p, iF)
+    zeroGradientFvPatchScalarField(p, iF),
+    closure_("extrapolated")
 {}
 
 Foam::bedInletPressureFvPatchScalarField::bedInletPressureFvPatchScalarField
@@ -15,8 +17,27 @@ Foam::bedInletPressureFvPatchScalarField::bedInletPressureFvPatchScalarField
     const fvPatch& p, const DimensionedField<scalar, volMesh>& iF, const dictionary& dict
 )
 :
-    zeroGradientFvPatchScalarField(p, iF, dict)
-{}
+    zeroGradientFvPatchScalarField(p, iF, dict),
+    closure_(dict.getOrDefault<word>("closure", "extrapolated"))
+{
+    if (closure_ != "extrapolated" && closure_ != "momentum")
+    {
+        FatalIOErrorInFunction(dict)
+            << "patch " << p.name() << ": closure " << closure_ << " is not known; expected"
+            << " extrapolated (p_b from the first two cells) or momentum (from the first"
+            << " cell's momentum balance)" << exit(FatalIOError);
+    }
+    if (closure_ == "momentum")
+    {
+        const IOdictionary props
+        (
+            IOobject("couplingProperties", p.boundaryMesh().mesh().time().constant(),
+                p.boundaryMesh().mesh(), IOobject::MUST_READ, IOobject::NO_WRITE, false)
+        );
+        rho_ = props.get<scalar>("rho");
+        modelA_ = (props.getOrDefault<word>("model", "A") == "A");
+    }
+}
 
 Foam::bedInletPressureFvPatchScalarField::bedInletPressureFvPatchScalarField
 (
@@ -26,7 +47,8 @@ Foam::bedInletPressureFvPatchScalarField::bedInletPressureFvPatchScalarField
     const fvPatchFieldMapper& mapper
 )
 :
-    zeroGradientFvPatchScalarField(ptf, p, iF, mapper)
+    zeroGradientFvPatchScalarField(ptf, p, iF, mapper),
+    closure_(ptf.closure_), rho_(ptf.rho_), modelA_(ptf.modelA_)
 {}
 
 Foam::bedInletPressureFvPatchScalarField::bedInletPressureFvPatchScalarField
@@ -34,7 +56,8 @@ Foam::bedInletPressureFvPatchScalarField::bedInletPressureFvPatchScalarField
     const bedInletPressureFvPatchScalarField& ptf
 )
 :
-    zeroGradientFvPatchScalarField(ptf)
+    zeroGradientFvPatchScalarField(ptf),
+    closure_(ptf.closure_), rho_(ptf.rho_), modelA_(ptf.modelA_)
 {}
 
 Foam::bedInletPressureFvPatchScalarField::bedInletPressureFvPatchScalarField
@@ -42,7 +65,8 @@ Foam::bedInletPressureFvPatchScalarField::bedInletPressureFvPatchScalarField
     const bedInletPressureFvPatchScalarField& ptf, const DimensionedField<scalar, volMesh>& iF
 )
 :
-    zeroGradientFvPatchScalarField(ptf, iF)
+    zeroGradientFvPatchScalarField(ptf, iF),
+    closure_(ptf.closure_), rho_(ptf.rho_), modelA_(ptf.modelA_)
 {}
 
 void Foam::bedInletPressureFvPatchScalarField::findAcross() const
@@ -91,6 +115,24 @@ void Foam::bedInletPressureFvPatchScalarField::evaluate(const Pstream::commsType
     const vectorField Cf(patch().Cf());
     const vectorField nf(patch().nf());
     scalarField& pb = *this;
+    if (closure_ == "momentum" && mesh.foundObject<volScalarField>("Ksl"))
+    {
+        // the first cell's steady momentum balance gives its pressure gradient
+        const scalarField& alpha = mesh.lookupObject<volScalarField>("alpha");
+        const scalarField& Ksl = mesh.lookupObject<volScalarField>("Ksl");
+        const vectorField& U = mesh.lookupObject<volVectorField>("U");
+        const vectorField& Us = mesh.lookupObject<volVectorField>("Us");
+        const vectorField& fExp = mesh.lookupObject<volVectorField>("fExplicit");
+        forAll(fc, i)
+        {
+            const label c = fc[i];
+            const scalar share = modelA_ ? alpha[c] : 1.0;
+            const vector gradp = (fExp[c] - Ksl[c]*(U[c] - Us[c]))/(rho_*share);
+            pb[i] = pi[c] + (gradp & (Cf[i] - C[c]));
+        }
+        fvPatchScalarField::evaluate();
+        return;
+    }
     forAll(fc, i)
     {
         const label c = fc[i];
@@ -110,4 +152,10 @@ void Foam::bedInletPressureFvPatchScalarField::evaluate(const Pstream::commsType
 namespace Foam
 {
     makePatchTypeField(fvPatchScalarField, bedInletPressureFvPatchScalarField);
+}
+
+void Foam::bedInletPressureFvPatchScalarField::write(Ostream& os) const
+{
+    zeroGradientFvPatchScalarField::write(os);
+    os.writeEntry("closure", closure_);
 }

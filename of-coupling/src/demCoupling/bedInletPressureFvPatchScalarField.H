@@ -23,7 +23,15 @@
     A face whose owner has no interior cell across (one-cell-thick mesh, or a processor
     boundary there) keeps p_b = p_c.
 
-        inlet { type bedInletPressure; }
+    closure momentum: the first cell's gradient from its own steady momentum balance instead,
+    0 = -P grad p - Ksl/rho (U - Us) + fExplicit/rho (P = alpha in model A, 1 in model B),
+
+        p_b = p_c + grad p . (x_b - x_c),
+
+    so a first cell looser than the second is not pushed by the second's gradient (the
+    extrapolation does that, and empties the first layer somewhat at high velocity).
+
+        inlet { type bedInletPressure; closure extrapolated; }   // or momentum
 \*---------------------------------------------------------------------------*/
 #ifndef bedInletPressureFvPatchScalarField_H
 #define bedInletPressureFvPatchScalarField_H
@@ -39,6 +47,15 @@ class bedInletPressureFvPatchScalarField
 {
     //- Per face: the cell across the owner's opposite face, -1 if none
     mutable labelList across_;
+
+    //- extrapolated or momentum
+    word closure_;
+
+    //- Fluid density (p is kinematic), for the momentum closure
+    scalar rho_ = 1;
+
+    //- Model A: the fluid carries alpha grad p
+    bool modelA_ = true;
 
     //- Fills across_ (the mesh is static)
     void findAcross() const;
@@ -88,6 +105,8 @@ public:
 
     //- p_b extrapolated from the owner and the cell across it
     virtual void evaluate(const Pstream::commsTypes commsType = Pstream::commsTypes::blocking);
+
+    virtual void write(Ostream&) const;
 };
 
 } // End namespace Foam
