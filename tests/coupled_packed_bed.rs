@@ -300,7 +300,7 @@ fn coupled_run(case: &Path, n: usize) -> Run {
     let r = sh_ok(
         case,
         &format!(
-            "timeout -k 5 200 mpirun --oversubscribe -np {n} demPimpleFoam {par} : -np 1 \"$FOAMDEM\" run . > log.coupled 2>&1; rc=$?; tail -20 log.coupled; exit $rc"
+            "timeout -k 5 200 mpirun --oversubscribe -np {n} demPimpleFoam {par} : -np 1 \"$FOAMDEM\" run . > log.coupled 2>&1; rc=$?; tail -40 log.coupled; exit $rc"
         ),
     );
     assert!(
