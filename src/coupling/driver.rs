@@ -82,6 +82,15 @@ fn drive(
         .with_context(|| format!("{file}: at `coupling.voidage`"))?;
     let mut smoother =
         crate::coupling::smoothing::Smoother::from_case(&paths.case_dir, &link.mesh)?;
+    let mut face_alpha = crate::coupling::face_alpha_sampler::FaceAlphaSampler::from_case(
+        &paths.case_dir,
+        &link.mesh,
+    )?;
+    anyhow::ensure!(
+        face_alpha.is_none() || !matches!(forces.fluid_velocity(), FluidVelocity::Cell),
+        "constant/couplingProperties sets dragVelocityFromFaces on, but {file} has \
+         `coupling.forces.fluidVelocity` \"cell\": expected \"interpolated\""
+    );
 
     // per-particle state the coupling needs, registered so it follows reorders
     let n = sim.particles.len();
@@ -216,6 +225,11 @@ fn drive(
         match forces.fluid_velocity() {
             FluidVelocity::Cell => forces.compute(&fc, &pin, &CellValue, &mut pforces)?,
             // "interpolated": averaged over the particle with the voidage model's weights
+            FluidVelocity::Interpolated if face_alpha.is_some() => {
+                let s = face_alpha.as_mut().expect("checked");
+                s.compute(fc.eps, fc.u);
+                forces.compute(&fc, &pin, &*s, &mut pforces)?
+            }
             FluidVelocity::Interpolated => {
                 let w = voidage.weights();
                 let s = WeightedCells {

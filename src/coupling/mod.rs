@@ -5,6 +5,8 @@
 pub mod averaging;
 #[cfg(feature = "mpi")]
 pub mod driver;
+#[cfg(feature = "mpi")]
+pub mod face_alpha_sampler;
 pub mod forces;
 #[cfg(feature = "mpi")]
 pub mod link;
