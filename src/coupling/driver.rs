@@ -25,7 +25,9 @@ use crate::coupling::forces::{
 use crate::coupling::link::{
     self, CouplingFields, DemSide, FluidFields, Link, PressureModel, Step,
 };
+use crate::coupling::face_alpha_sampler::FaceAlphaSampler;
 use crate::coupling::locate::Locator;
+use crate::coupling::smoothing::Smoother;
 use crate::coupling::voidage::Voidage;
 use crate::dem::particles::V3;
 use crate::dem::sim::Simulation;
@@ -117,6 +119,11 @@ struct Coupling<'a> {
     exch: CellExchange,
     sent: CouplingFields,
     outside_reported: usize,
+    /// Smoothing of the voidage and the exchange fields over a length (couplingProperties
+    /// smoothingLength), if set.
+    smoother: Option<Smoother>,
+    /// The drag's fluid velocity from the cell's face fluxes (dragVelocityFromFaces), if on.
+    face_alpha: Option<FaceAlphaSampler>,
 }
 
 impl<'a> Coupling<'a> {
@@ -151,6 +158,13 @@ impl<'a> Coupling<'a> {
         let locator = Locator::new(Arc::new(link.mesh.clone()));
         let voidage = Voidage::new(&spec.voidage, n_cells)
             .with_context(|| format!("{file}: at `coupling.voidage`"))?;
+        let smoother = Smoother::from_case(&paths.case_dir, &link.mesh)?;
+        let face_alpha = FaceAlphaSampler::from_case(&paths.case_dir, &link.mesh)?;
+        anyhow::ensure!(
+            face_alpha.is_none() || !matches!(forces.fluid_velocity(), FluidVelocity::Cell),
+            "constant/couplingProperties sets dragVelocityFromFaces on, but {file} has \
+             `coupling.forces.fluidVelocity` \"cell\": expected \"interpolated\""
+        );
         let props = dem_api::register(sim, forces.needs_slip_history())?;
         Ok(Coupling {
             spec,
@@ -173,6 +187,8 @@ impl<'a> Coupling<'a> {
             pforces: ParticleForces::default(),
             exch: CellExchange::default(),
             outside_reported: 0,
+            smoother,
+            face_alpha,
         })
     }
 
@@ -247,7 +263,10 @@ impl<'a> Coupling<'a> {
             gravity: sim.gravity,
             dt: self.spec.coupling_time,
             u: &self.u,
-            eps: self.voidage.alpha(),
+            eps: match self.smoother.as_mut() {
+                Some(s) => s.voidage(self.voidage.alpha()),
+                None => self.voidage.alpha(),
+            },
             grad_p: Some(&self.grad_p),
             div_tau: Some(&self.div_tau),
             vorticity: Some(&self.vorticity),
@@ -265,6 +284,12 @@ impl<'a> Coupling<'a> {
             FluidVelocity::Cell => self
                 .forces
                 .compute(&fc, &pin, &CellValue, &mut self.pforces)?,
+            // "interpolated" with dragVelocityFromFaces: the faces' flux over the cell's alpha
+            FluidVelocity::Interpolated if self.face_alpha.is_some() => {
+                let s = self.face_alpha.as_mut().expect("checked");
+                s.compute(fc.eps, fc.u);
+                self.forces.compute(&fc, &pin, &*s, &mut self.pforces)?
+            }
             // "interpolated": averaged over the particle with the voidage model's weights
             FluidVelocity::Interpolated => {
                 self.forces
@@ -320,6 +345,9 @@ impl<'a> Coupling<'a> {
                 -e.f_explicit[c][1],
                 -e.f_explicit[c][2],
             ];
+        }
+        if let Some(sm) = self.smoother.as_mut() {
+            sm.exchange(&mut self.sent, &self.u);
         }
         sim.timers.add("averaging", t.elapsed());
         Ok(())

@@ -11,6 +11,8 @@ pub mod case_check;
 pub mod dem_api;
 #[cfg(feature = "mpi")]
 pub mod driver;
+#[cfg(feature = "mpi")]
+pub mod face_alpha_sampler;
 pub mod forces;
 #[cfg(feature = "mpi")]
 pub mod link;
@@ -19,5 +21,7 @@ pub mod mesh;
 #[cfg(feature = "mpi")]
 pub mod prescribed;
 pub mod protocol;
+#[cfg(feature = "mpi")]
+pub mod smoothing;
 pub mod voidage;
 pub mod weights;
