@@ -10,3 +10,4 @@ pub mod sim;
 pub mod team;
 pub mod timestep;
 pub mod walls;
+pub mod wear;

@@ -3,4 +3,6 @@
 pub mod config;
 pub mod progress;
 pub mod restart;
+pub mod stl;
 pub mod vtk;
+pub mod vtp;

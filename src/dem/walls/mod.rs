@@ -3,6 +3,7 @@
 //! prescribed angular velocity (its surface moves, its geometry stays: turntables, drums).
 
 pub mod cylinder;
+pub mod mesh;
 pub mod plane;
 
 pub use cylinder::Cylinder;

@@ -1,0 +1,142 @@
+//! Mesh-wall output: VTK polydata (`.vtp`, one per output time, triangles with cell data such
+//! as wear depth and mean pressure) with a `.pvd` series per mesh that ParaView opens as a time
+//! series, and a CSV of per-triangle totals.
+
+use crate::dem::walls::mesh::TriMesh;
+use crate::dem::walls::V3;
+use crate::dem::wear::TriangleWear;
+use anyhow::{Context, Result};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use vtkio::model::*;
+
+/// Writes one `.vtp` of a mesh: points `vertices` (the mesh's current positions, which a
+/// moving mesh passes in), its triangles, and one cell-data array per `(name, values)`.
+pub fn write_vtp(
+    path: &Path,
+    mesh: &TriMesh,
+    vertices: &[V3],
+    cell_data: &[(&str, Vec<f64>)],
+) -> Result<()> {
+    let nt = mesh.triangles.len();
+    let points: Vec<f64> = vertices.iter().flat_map(|v| [v[0], v[1], v[2]]).collect();
+    let connectivity: Vec<u64> = mesh
+        .triangles
+        .iter()
+        .flat_map(|t| t.map(|v| v as u64))
+        .collect();
+    let offsets: Vec<u64> = (1..=nt as u64).map(|i| 3 * i).collect();
+    let mut cell = vec![Attribute::scalars("region", 1)
+        .with_data(mesh.region.iter().map(|&r| r as i32).collect::<Vec<i32>>())];
+    for (name, vals) in cell_data {
+        anyhow::ensure!(
+            vals.len() == nt,
+            "{}: cell data \"{name}\" has {} values for {nt} triangles",
+            path.display(),
+            vals.len()
+        );
+        cell.push(Attribute::scalars(*name, 1).with_data(vals.clone()));
+    }
+    let piece = PolyDataPiece {
+        points: IOBuffer::F64(points),
+        polys: Some(VertexNumbers::XML {
+            connectivity,
+            offsets,
+        }),
+        data: Attributes {
+            point: vec![],
+            cell,
+        },
+        ..Default::default()
+    };
+    Vtk {
+        version: Version::new((1, 0)),
+        title: "foamdem mesh wall".into(),
+        byte_order: ByteOrder::LittleEndian,
+        data: DataSet::from(piece),
+        file_path: None,
+    }
+    .export(path)
+    .map_err(|e| anyhow::anyhow!("{e:?}"))
+    .with_context(|| format!("{}: cannot write the VTK polydata file", path.display()))
+}
+
+/// A `.vtp` series of one mesh with its `.pvd` index.
+pub struct VtpSeries {
+    dir: PathBuf,
+    name: String,
+    entries: Vec<(f64, String)>,
+}
+
+impl VtpSeries {
+    /// A series `<dir>/<name>_NNNNNN.vtp` indexed by `<dir>/<name>.pvd`.
+    pub fn new(dir: &Path, name: &str) -> Result<VtpSeries> {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create the VTK folder", dir.display()))?;
+        Ok(VtpSeries {
+            dir: dir.to_path_buf(),
+            name: name.to_string(),
+            entries: Vec::new(),
+        })
+    }
+
+    /// Writes output `index` at `time` and rewrites the `.pvd`, so a run stopped early still
+    /// has a readable series. Returns the `.vtp` path.
+    pub fn write(
+        &mut self,
+        index: usize,
+        time: f64,
+        mesh: &TriMesh,
+        vertices: &[V3],
+        cell_data: &[(&str, Vec<f64>)],
+    ) -> Result<PathBuf> {
+        let file = format!("{}_{index:06}.vtp", self.name);
+        let path = self.dir.join(&file);
+        write_vtp(&path, mesh, vertices, cell_data)?;
+        self.entries.push((time, file));
+        let mut s = String::from(
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
+        );
+        for (t, f) in &self.entries {
+            let _ = writeln!(
+                s,
+                "    <DataSet timestep=\"{t:.9e}\" group=\"\" part=\"0\" file=\"{f}\"/>"
+            );
+        }
+        s += "  </Collection>\n</VTKFile>\n";
+        let pvd = self.dir.join(format!("{}.pvd", self.name));
+        std::fs::write(&pvd, s).with_context(|| format!("{}: cannot write", pvd.display()))?;
+        Ok(path)
+    }
+}
+
+/// CSV columns of [`write_wear_csv`].
+pub const WEAR_CSV_HEADER: &str = "triangle,cx,cy,cz,area,erosion_volume,abrasion_volume,wear_volume,wear_depth,impacts,mean_pressure,mean_shear";
+
+/// Writes the per-triangle totals (centroid [m], area [m^2], volumes [m^3], depth [m],
+/// impacts, mean pressure and shear [Pa]) as CSV, one line per triangle.
+pub fn write_wear_csv(path: &Path, mesh: &TriMesh, wear: &TriangleWear) -> Result<()> {
+    let mut s = String::with_capacity(160 * (mesh.triangles.len() + 1));
+    s += WEAR_CSV_HEADER;
+    s.push('\n');
+    for t in 0..mesh.triangles.len() {
+        let c = mesh.corners(t as u32);
+        let m = (c[0] + c[1] + c[2]) / 3.0;
+        let _ = writeln!(
+            s,
+            "{t},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{:.9e},{:.9e}",
+            m[0],
+            m[1],
+            m[2],
+            wear.area[t],
+            wear.erosion[t],
+            wear.abrasion[t],
+            wear.volume(t),
+            wear.depth(t),
+            wear.impacts[t],
+            wear.mean_pressure(t),
+            wear.mean_shear(t)
+        );
+    }
+    std::fs::write(path, s).with_context(|| format!("{}: cannot write", path.display()))
+}
