@@ -10,7 +10,9 @@ use foamdem::dem::walls::mesh::contact::{
     mesh_contacts, ContactRule, ContactScratch, Feature, MeshContact,
 };
 use foamdem::dem::walls::mesh::grid::TriangleGrid;
-use foamdem::dem::walls::mesh::{TriMesh, TriangleSoup, DEFAULT_SMOOTH_ANGLE_DEG, DEFAULT_WELD_REL};
+use foamdem::dem::walls::mesh::{
+    TriMesh, TriangleSoup, DEFAULT_SMOOTH_ANGLE_DEG, DEFAULT_WELD_REL,
+};
 use foamdem::dem::walls::{Plane, V3};
 use foamdem::dem::wear::TriangleWear;
 use foamdem::io::stl::{self, Placement};
@@ -74,7 +76,15 @@ fn random_plane(n: usize, l: f64, seed: u64) -> TriMesh {
 fn contacts(mesh: &TriMesh, x: &V3, r: f64) -> Vec<MeshContact> {
     let all: Vec<u32> = (0..mesh.triangles.len() as u32).collect();
     let mut out = Vec::new();
-    mesh_contacts(mesh, &all, x, r, &ContactRule::for_mesh(mesh), &mut ContactScratch::default(), &mut out);
+    mesh_contacts(
+        mesh,
+        &all,
+        x,
+        r,
+        &ContactRule::for_mesh(mesh),
+        &mut ContactScratch::default(),
+        &mut out,
+    );
     out
 }
 
@@ -91,7 +101,13 @@ fn flat_tessellation_gives_one_contact_equal_to_the_plane() {
     let r = 0.08; // larger than the triangles: many candidates, edges, vertices
     let mut tested = 0;
     let mut pts: Vec<V3> = (0..20000)
-        .map(|_| V3::new(rng.range(0.1, 0.9), rng.range(0.1, 0.9), rng.range(0.001, 0.079)))
+        .map(|_| {
+            V3::new(
+                rng.range(0.1, 0.9),
+                rng.range(0.1, 0.9),
+                rng.range(0.001, 0.079),
+            )
+        })
         .collect();
     // centres exactly over vertices and edge midpoints
     for v in 0..mesh.vertices.len() {
@@ -116,7 +132,9 @@ fn flat_tessellation_gives_one_contact_equal_to_the_plane() {
         assert!((c[0].point - (x - V3::z() * x[2])).norm() < 1e-15);
         tested += 1;
     }
-    eprintln!("flat tessellation: {tested} spheres, one contact each, plane normal and overlap to 1e-15");
+    eprintln!(
+        "flat tessellation: {tested} spheres, one contact each, plane normal and overlap to 1e-15"
+    );
 }
 
 /// A roof: two triangles-pairs meeting at the convex ridge x = 0, z = 0, sloping down at 30
@@ -165,7 +183,14 @@ fn cube_corner_is_one_vertex_contact_and_inside_corner_is_three_planes() {
     let v: Vec<V3> = (0..8)
         .map(|i| V3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64))
         .collect();
-    let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
     let t: Vec<[u32; 3]> = quads
         .iter()
         .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
@@ -234,7 +259,9 @@ fn triangle_grid_equals_brute_force_and_benchmark() {
     let n = 224;
     let l = 2.0;
     let h = l / n as f64;
-    let z = |x: f64, y: f64| 0.1 * (3.0 * x).sin() * (2.0 * y).cos() + 0.02 * (17.0 * x + 11.0 * y).sin();
+    let z = |x: f64, y: f64| {
+        0.1 * (3.0 * x).sin() * (2.0 * y).cos() + 0.02 * (17.0 * x + 11.0 * y).sin()
+    };
     let mut v = Vec::new();
     for j in 0..=n {
         for i in 0..=n {
@@ -272,12 +299,16 @@ fn triangle_grid_equals_brute_force_and_benchmark() {
         let mut near_g: Vec<u32> = cand
             .iter()
             .copied()
-            .filter(|&t| closest_point(&x, &mesh.corners(t), &mesh.normals[t as usize]).dist2 < r * r)
+            .filter(|&t| {
+                closest_point(&x, &mesh.corners(t), &mesh.normals[t as usize]).dist2 < r * r
+            })
             .collect();
         let near_b: Vec<u32> = all
             .iter()
             .copied()
-            .filter(|&t| closest_point(&x, &mesh.corners(t), &mesh.normals[t as usize]).dist2 < r * r)
+            .filter(|&t| {
+                closest_point(&x, &mesh.corners(t), &mesh.normals[t as usize]).dist2 < r * r
+            })
             .collect();
         near_g.sort_unstable();
         // no duplicates in a cell's list
@@ -291,10 +322,16 @@ fn triangle_grid_equals_brute_force_and_benchmark() {
         mesh_contacts(&mesh, &all, &x, r, &rule, &mut scratch, &mut out_b);
         assert_eq!(out_g.len(), out_b.len());
         for (a, b) in out_g.iter().zip(&out_b) {
-            assert_eq!((a.element, a.feature, a.overlap), (b.element, b.feature, b.overlap));
+            assert_eq!(
+                (a.element, a.feature, a.overlap),
+                (b.element, b.feature, b.overlap)
+            );
         }
     }
-    assert!(touching > n_spheres / 4, "{touching} spheres touch: the test needs contacts");
+    assert!(
+        touching > n_spheres / 4,
+        "{touching} spheres touch: the test needs contacts"
+    );
     eprintln!(
         "grid: {n_spheres} spheres ({touching} touching) equal brute force over {} triangles; \
          cell {:.4} m, {} entries, at most {max_cands} candidates",
@@ -352,7 +389,10 @@ fn triangle_grid_equals_brute_force_and_benchmark() {
     for _ in 0..reps {
         for (x, r) in &pts {
             let y = x - V3::z() * (x[2] - rmax * 0.5);
-            sum += std::hint::black_box(&plane).contact(&y, *r).map(|c| c.overlap).unwrap_or(0.0);
+            sum += std::hint::black_box(&plane)
+                .contact(&y, *r)
+                .map(|c| c.overlap)
+                .unwrap_or(0.0);
         }
     }
     let plane_rate = (reps * pts.len()) as f64 / t0.elapsed().as_secs_f64();
@@ -410,7 +450,11 @@ fn run(
         let (mut f, mut tq) = (g * m, V3::zeros());
         let mut next = Vec::new();
         for &(key, n, overlap) in contacts.iter() {
-            let mut shear = hist.iter().find(|h| h.0 == key).map(|h| h.1).unwrap_or_default();
+            let mut shear = hist
+                .iter()
+                .find(|h| h.0 == key)
+                .map(|h| h.1)
+                .unwrap_or_default();
             rotate_into_plane(&mut shear, &n);
             let arm = r - overlap;
             let v_rel = b.v + b.w.cross(&(-n * arm));
@@ -423,7 +467,17 @@ fn run(
                 w_rel: b.w,
             };
             let mut roll = V3::zeros();
-            let pf = pair_force(&HertzMindlin, &NoRolling, &pm, &c, arm, 0.0, &mut shear, &mut roll, dt);
+            let pf = pair_force(
+                &HertzMindlin,
+                &NoRolling,
+                &pm,
+                &c,
+                arm,
+                0.0,
+                &mut shear,
+                &mut roll,
+                dt,
+            );
             f += pf.f;
             tq += pf.t_i;
             next.push((key, shear));
@@ -454,7 +508,15 @@ fn mesh_walls<'a>(
     let mut out = Vec::new();
     move |x, c| {
         c.clear();
-        mesh_contacts(mesh, grid.candidates(x), x, 0.01, &rule, &mut scratch, &mut out);
+        mesh_contacts(
+            mesh,
+            grid.candidates(x),
+            x,
+            0.01,
+            &rule,
+            &mut scratch,
+            &mut out,
+        );
         c.extend(out.iter().map(|k| (k.patch, k.n, k.overlap)));
     }
 }
@@ -476,7 +538,10 @@ fn plane_walls(planes: Vec<Plane>) -> impl FnMut(&V3, &mut Vec<(u32, V3, f64)>) 
 fn sphere_slides_and_rolls_across_a_tessellated_plane_as_on_a_plane() {
     let flat = random_plane(60, 3.0, 17); // triangles of ~5 cm under a 1 cm sphere
     for tilt_deg in [0.0, 23.0] {
-        let rot = Rotation3::from_axis_angle(&Unit::new_normalize(V3::new(1.0, -2.0, 0.5)), f64::to_radians(tilt_deg));
+        let rot = Rotation3::from_axis_angle(
+            &Unit::new_normalize(V3::new(1.0, -2.0, 0.5)),
+            f64::to_radians(tilt_deg),
+        );
         let mut mesh = flat.clone();
         for v in &mut mesh.vertices {
             *v = rot * *v;
@@ -526,14 +591,25 @@ fn sphere_slides_and_rolls_across_a_tessellated_plane_as_on_a_plane() {
             "figure: meshWalls/rolling_speed_tilt{tilt_deg} = {:.6} m/s; reference {rolling:.6} \
              (5/7 v0, Coulomb sliding then rolling); tolerance 1%; {}",
             bm.v.norm(),
-            if ((bm.v.norm() - rolling) / rolling).abs() < 0.01 { "pass" } else { "MISS" }
+            if ((bm.v.norm() - rolling) / rolling).abs() < 0.01 {
+                "pass"
+            } else {
+                "MISS"
+            }
         );
         assert!(travelled > 0.5, "crossed many triangles: {travelled} m");
         assert!(worst <= 1e-9, "tilt {tilt_deg}: {worst}");
-        assert!(((speed - rolling) / rolling).abs() < 0.01, "{speed} vs {rolling}");
+        assert!(
+            ((speed - rolling) / rolling).abs() < 0.01,
+            "{speed} vs {rolling}"
+        );
         // rolling without slip about the contact point, at distance r - overlap = x . n
         let slip = bm.v + bm.w.cross(&(-normal * bm.x.dot(&normal)));
-        eprintln!("rolling: slip speed {:.3e} m/s at speed {speed:.4} m/s, normal speed {:.3e}", slip.norm(), bm.v.dot(&normal));
+        eprintln!(
+            "rolling: slip speed {:.3e} m/s at speed {speed:.4} m/s, normal speed {:.3e}",
+            slip.norm(),
+            bm.v.dot(&normal)
+        );
         assert!(slip.norm() < 1e-3 * speed);
     }
 }
@@ -542,7 +618,10 @@ fn sphere_slides_and_rolls_across_a_tessellated_plane_as_on_a_plane() {
 #[test]
 fn bounce_on_two_triangles_equals_the_plane_wall() {
     let p = |x: f64, y: f64| V3::new(x, y, 0.0);
-    let mesh = mesh_of(vec![[p(-1.0, -1.0), p(1.0, -1.0), p(1.0, 1.0)], [p(-1.0, -1.0), p(1.0, 1.0), p(-1.0, 1.0)]]);
+    let mesh = mesh_of(vec![
+        [p(-1.0, -1.0), p(1.0, -1.0), p(1.0, 1.0)],
+        [p(-1.0, -1.0), p(1.0, 1.0), p(-1.0, 1.0)],
+    ]);
     let grid = TriangleGrid::build(&mesh, 0.012);
     let plane = Plane {
         point: V3::zeros(),
@@ -560,7 +639,10 @@ fn bounce_on_two_triangles_equals_the_plane_wall() {
     let bm = run(b0, g, steps, dt, mesh_walls(&mesh, &grid), |_, _| {});
     let d = (bm.v - bp.v).norm() / bp.v.norm();
     let e = bp.v[2] / 1.0;
-    eprintln!("bounce: restitution plane {e:.9}, mesh {:.9}, rel diff {d:.1e}", bm.v[2]);
+    eprintln!(
+        "bounce: restitution plane {e:.9}, mesh {:.9}, rel diff {d:.1e}",
+        bm.v[2]
+    );
     assert!(bp.v[2] > 0.0 && bp.x[2] > 0.0101, "rebounded");
     assert!(d <= 1e-12 && (bm.x - bp.x).norm() <= 1e-12 * bp.x.norm());
 }
@@ -611,7 +693,10 @@ fn concave_corner_equals_two_plane_walls() {
          plane {:?}, rel diff {d:.1e}",
         bm.x, bp.x
     );
-    assert!(both > 10_000, "the sphere must work both walls at once: {both}");
+    assert!(
+        both > 10_000,
+        "the sphere must work both walls at once: {both}"
+    );
     assert!(d <= 1e-12);
 }
 
@@ -632,7 +717,15 @@ fn drop_on_a_convex_edge_rebounds_about_the_edge_normal() {
     let mut out = Vec::new();
     let mut n_first = None;
     let mut f_of = |x: &V3, n_first: &mut Option<V3>| {
-        mesh_contacts(&mesh, grid.candidates(x), x, r, &rule, &mut scratch, &mut out);
+        mesh_contacts(
+            &mesh,
+            grid.candidates(x),
+            x,
+            r,
+            &rule,
+            &mut scratch,
+            &mut out,
+        );
         let mut f = V3::zeros();
         for c in &out {
             assert!(matches!(c.feature, Feature::Edge(_)), "{c:?}");
@@ -656,7 +749,12 @@ fn drop_on_a_convex_edge_rebounds_about_the_edge_normal() {
     let n0 = V3::new(off, 0.0, z0) / r;
     let v0 = V3::new(0.0, 0.0, -1.0);
     let reflected = v0 - n0 * (2.0 * v0.dot(&n0));
-    let angle = v.normalize().dot(&reflected.normalize()).min(1.0).acos().to_degrees();
+    let angle = v
+        .normalize()
+        .dot(&reflected.normalize())
+        .min(1.0)
+        .acos()
+        .to_degrees();
     eprintln!(
         "convex edge: first normal {:?}, rebound {:?}, reflection {:?}, angle {angle:.3} deg",
         n_first.unwrap(),
@@ -672,7 +770,14 @@ fn drop_on_a_convex_edge_rebounds_about_the_edge_normal() {
 
 fn cube_soup(side: f64) -> Vec<[V3; 3]> {
     let c = |i: usize| V3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64) * side;
-    let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
     quads
         .iter()
         .flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]])
@@ -689,9 +794,15 @@ fn stl_binary_with_solid_header_and_ascii_read_the_same_cube() {
     assert!(std::fs::read(&b).unwrap().starts_with(b"solid"));
     for path in [&b, &a] {
         let m = stl::read_stl(path, &Placement::default(), 1e-7, DEFAULT_SMOOTH_ANGLE_DEG).unwrap();
-        assert_eq!((m.triangles.len(), m.vertices.len(), m.edges.len()), (12, 8, 18));
+        assert_eq!(
+            (m.triangles.len(), m.vertices.len(), m.edges.len()),
+            (12, 8, 18)
+        );
         let rep = check_mesh(&m, &path.display().to_string(), None);
-        assert!(rep.ok() && rep.open_edges == 0 && rep.non_manifold_edges == 0, "{rep:?}");
+        assert!(
+            rep.ok() && rep.open_edges == 0 && rep.non_manifold_edges == 0,
+            "{rep:?}"
+        );
         assert!((m.area() - 1.5).abs() < 1e-15);
     }
     // placement: scale 0.001, a quarter turn about z, then translation
@@ -704,8 +815,14 @@ fn stl_binary_with_solid_header_and_ascii_read_the_same_cube() {
     let m = stl::read_stl(&b, &pl, 1e-7, DEFAULT_SMOOTH_ANGLE_DEG).unwrap();
     let (lo, hi) = m.bounds();
     // x in [0, 0.5] mm -> y in [0, 0.5e-3]; y -> -x
-    assert!((lo - V3::new(1.0 - 0.5e-3, 2.0, 3.0)).norm() < 1e-15, "{lo:?}");
-    assert!((hi - V3::new(1.0, 2.0 + 0.5e-3, 3.0 + 0.5e-3)).norm() < 1e-15, "{hi:?}");
+    assert!(
+        (lo - V3::new(1.0 - 0.5e-3, 2.0, 3.0)).norm() < 1e-15,
+        "{lo:?}"
+    );
+    assert!(
+        (hi - V3::new(1.0, 2.0 + 0.5e-3, 3.0 + 0.5e-3)).norm() < 1e-15,
+        "{hi:?}"
+    );
 }
 
 #[test]
@@ -713,29 +830,59 @@ fn stl_errors_name_the_file_and_what_was_expected() {
     let err = |p: &PathBuf| format!("{:#}", stl::read_soup(p).unwrap_err());
     let missing = tmp("no_such.stl");
     let e = err(&missing);
-    assert!(e.contains("no_such.stl") && e.contains("cannot read"), "{e}");
+    assert!(
+        e.contains("no_such.stl") && e.contains("cannot read"),
+        "{e}"
+    );
 
     let b = tmp("trunc.stl");
     stl::write_binary(&b, "binary", &cube_soup(1.0)).unwrap();
     let bytes = std::fs::read(&b).unwrap();
     std::fs::write(&b, &bytes[..bytes.len() - 20]).unwrap();
     let e = err(&b);
-    assert!(e.contains("trunc.stl") && e.contains("12 triangles") && e.contains("684 bytes") && e.contains("triangle 11"), "{e}");
+    assert!(
+        e.contains("trunc.stl")
+            && e.contains("12 triangles")
+            && e.contains("684 bytes")
+            && e.contains("triangle 11"),
+        "{e}"
+    );
 
     let mut soup = cube_soup(1.0);
     soup[5][2][1] = f64::NAN;
     stl::write_binary(&b, "binary", &soup).unwrap();
     let e = err(&b);
-    assert!(e.contains("triangle 5, vertex 2") && e.contains("finite"), "{e}");
+    assert!(
+        e.contains("triangle 5, vertex 2") && e.contains("finite"),
+        "{e}"
+    );
 
     let a = tmp("bad.stl");
-    std::fs::write(&a, "solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0 zero\n").unwrap();
+    std::fs::write(
+        &a,
+        "solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0 zero\n",
+    )
+    .unwrap();
     let e = err(&a);
-    assert!(e.contains("bad.stl: line 5") && e.contains("vertex x y z"), "{e}");
-    std::fs::write(&a, "solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0 inf\n").unwrap();
+    assert!(
+        e.contains("bad.stl: line 5") && e.contains("vertex x y z"),
+        "{e}"
+    );
+    std::fs::write(
+        &a,
+        "solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0 inf\n",
+    )
+    .unwrap();
     let e = err(&a);
-    assert!(e.contains("triangle 0, vertex 1 (line 5)") && e.contains("finite"), "{e}");
-    std::fs::write(&a, "solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n endloop\n").unwrap();
+    assert!(
+        e.contains("triangle 0, vertex 1 (line 5)") && e.contains("finite"),
+        "{e}"
+    );
+    std::fs::write(
+        &a,
+        "solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n endloop\n",
+    )
+    .unwrap();
     let e = err(&a);
     assert!(e.contains("line 5") && e.contains("vertex 2 of 3"), "{e}");
 }
@@ -744,17 +891,27 @@ fn stl_errors_name_the_file_and_what_was_expected() {
 fn mesh_checks_degenerate_open_nonmanifold_and_units() {
     let mut soup = cube_soup(1.0);
     soup.truncate(10); // the x = 1 face missing: 4 open edges
-    soup.push([V3::new(0.0, 0.0, 0.0), V3::new(0.5, 0.5, 0.5), V3::new(1.0, 1.0, 1.0)]); // on a line
+    soup.push([
+        V3::new(0.0, 0.0, 0.0),
+        V3::new(0.5, 0.5, 0.5),
+        V3::new(1.0, 1.0, 1.0),
+    ]); // on a line
     let m = mesh_of(soup);
     let rep = check_mesh(&m, "liner.stl", None);
     assert_eq!(rep.degenerate, 1);
-    assert!(!rep.ok() && rep.errors[0].contains("liner.stl") && rep.errors[0].contains("degenerate"));
+    assert!(
+        !rep.ok() && rep.errors[0].contains("liner.stl") && rep.errors[0].contains("degenerate")
+    );
     // open: the 4 edges round the missing face, plus the degenerate triangle's 3 edges are
     // open too (two of its edges are new, the long diagonal (0,0,0)-(1,1,1) is no cube edge)
     assert_eq!(rep.open_edges, 4 + 3);
 
     let mut soup = cube_soup(1.0);
-    soup.push([V3::new(0.0, 0.0, 0.0), V3::new(1.0, 0.0, 0.0), V3::new(0.5, -0.5, 0.5)]); // a fin
+    soup.push([
+        V3::new(0.0, 0.0, 0.0),
+        V3::new(1.0, 0.0, 0.0),
+        V3::new(0.5, -0.5, 0.5),
+    ]); // a fin
     let rep = check_mesh(&mesh_of(soup), "fin.stl", None);
     assert_eq!(rep.non_manifold_edges, 1);
     assert!(rep.warnings.iter().any(|w| w.contains("non-manifold")));
@@ -763,9 +920,16 @@ fn mesh_checks_degenerate_open_nonmanifold_and_units() {
     let mm = mesh_of(cube_soup(1000.0));
     let rep = check_mesh(&mm, "hopper.stl", Some((V3::zeros(), V3::repeat(2.0))));
     let w = rep.warnings.join("\n");
-    assert!(w.contains("hopper.stl") && w.contains("millimetres") && w.contains("set scale 0.001"), "{w}");
+    assert!(
+        w.contains("hopper.stl") && w.contains("millimetres") && w.contains("set scale 0.001"),
+        "{w}"
+    );
     assert!((rep.scale_ratio - 500.0).abs() < 1e-9);
-    let ok = check_mesh(&mesh_of(cube_soup(1.0)), "box.stl", Some((V3::zeros(), V3::repeat(2.0))));
+    let ok = check_mesh(
+        &mesh_of(cube_soup(1.0)),
+        "box.stl",
+        Some((V3::zeros(), V3::repeat(2.0))),
+    );
     assert!(ok.ok() && ok.warnings.is_empty(), "{ok:?}");
 }
 
@@ -789,7 +953,9 @@ fn vtp_and_csv_round_trip() {
     let vtkio::model::DataSet::PolyData { pieces, .. } = vtk.data else {
         panic!("not polydata")
     };
-    let vtkio::model::Piece::Inline(p) = &pieces[0] else { panic!("not inline") };
+    let vtkio::model::Piece::Inline(p) = &pieces[0] else {
+        panic!("not inline")
+    };
     assert_eq!(p.num_points(), 8);
     let (conn, offs) = p.polys.clone().unwrap().into_xml();
     assert_eq!(offs.len(), 12);
@@ -799,7 +965,9 @@ fn vtp_and_csv_round_trip() {
         .cell
         .iter()
         .find_map(|a| match a {
-            vtkio::model::Attribute::DataArray(d) if d.name == "wear_depth" => d.data.clone().cast_into::<f64>(),
+            vtkio::model::Attribute::DataArray(d) if d.name == "wear_depth" => {
+                d.data.clone().cast_into::<f64>()
+            }
             _ => None,
         })
         .unwrap();
@@ -816,4 +984,60 @@ fn vtp_and_csv_round_trip() {
     // triangle 5: pressure = F_n dt / (A T) = 15 / 0.5
     assert!((f[10] - 30.0).abs() < 1e-8, "{}", lines[6]);
     assert!((f[8] - wear.depth(5)).abs() <= 1e-9 * wear.depth(5));
+}
+
+/// The case generators (Python, stdlib) write STL files that read back without errors,
+/// consistently wound, of the named size; the cone's normals point to the particles inside.
+#[test]
+fn case_geometry_generators_write_clean_meshes() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let gen = |case: &str, out: &PathBuf, args: &[&str]| {
+        let st = std::process::Command::new("python3")
+            .arg(root.join("cases").join(case).join("generateGeometry"))
+            .arg("--out")
+            .arg(out)
+            .args(args)
+            .output()
+            .expect("python3 runs");
+        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+        String::from_utf8_lossy(&st.stdout).to_string()
+    };
+    let read = |p: PathBuf| {
+        let m = stl::read_stl(&p, &Placement::default(), 1e-7, DEFAULT_SMOOTH_ANGLE_DEG).unwrap();
+        let rep = check_mesh(&m, &p.display().to_string(), Some((V3::new(-2.5, -1.5, 0.0), V3::new(2.0, 1.5, 2.5))));
+        assert!(rep.ok(), "{:?}", rep.errors);
+        assert_eq!(rep.misoriented_edges, 0, "{}", p.display());
+        assert!(rep.warnings.is_empty(), "{:?}", rep.warnings);
+        m
+    };
+    let dir = tmp("chute");
+    let log = gen("transferChute", &dir, &[]);
+    assert!(log.contains("meets") || log.contains("reaches the hood"), "{log}");
+    for part in ["feedBelt", "headPulley", "hood", "spoon", "receivingBelt", "sideWalls"] {
+        let m = read(dir.join(format!("{part}.stl")));
+        assert!(m.triangles.len() >= 100, "{part}");
+    }
+    // the pulley is a half cylinder of radius 0.25 about the axis x = 0, z = 1.5
+    let p = read(dir.join("headPulley.stl"));
+    for v in &p.vertices {
+        assert!(((v[0] * v[0] + (v[2] - 1.5).powi(2)).sqrt() - 0.25).abs() < 1e-6);
+    }
+    for shape in ["cone", "wedge"] {
+        let dir = tmp(&format!("hopper_{shape}"));
+        gen("hopper", &dir, &[&format!("shape={shape}")]);
+        let m = read(dir.join("hopper.stl"));
+        let (lo, hi) = m.bounds();
+        // bin diameter 0.3, converging height 0.125 / tan 30 + bin 0.4
+        let h = 0.125 / 30f64.to_radians().tan() + 0.4;
+        assert!((hi[2] - lo[2] - h).abs() < 1e-6 && (hi[0] - lo[0] - 0.3).abs() < 1e-6, "{lo:?} {hi:?}");
+        if shape == "cone" {
+            for t in 0..m.triangles.len() {
+                let c = m.corners(t as u32);
+                let mid = (c[0] + c[1] + c[2]) / 3.0;
+                assert!(m.normals[t].dot(&V3::new(mid[0], mid[1], 0.0)) < 0.0);
+            }
+            // the orifice rim (60 edges) and the top rim are the only open edges
+            assert_eq!(m.edge_kind.iter().filter(|&&k| k == foamdem::dem::walls::mesh::EdgeKind::Open).count(), 120);
+        }
+    }
 }

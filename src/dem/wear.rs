@@ -164,7 +164,10 @@ impl TriangleWear {
             ("erosion_volume", self.erosion.clone()),
             ("abrasion_volume", self.abrasion.clone()),
             ("impacts", self.impacts.iter().map(|&i| i as f64).collect()),
-            ("mean_pressure", (0..n).map(|t| self.mean_pressure(t)).collect()),
+            (
+                "mean_pressure",
+                (0..n).map(|t| self.mean_pressure(t)).collect(),
+            ),
             ("mean_shear", (0..n).map(|t| self.mean_shear(t)).collect()),
         ]
     }
@@ -187,7 +190,12 @@ mod tests {
     #[test]
     fn finnie_f_at_the_issue_angles() {
         // closed values: f(30) = cos^2(30)/3 = 0.25, f(45) = 1/6, f(60) = 1/12, f(90) = 0
-        let exact: [(f64, f64); 4] = [(30.0, 0.25), (45.0, 1.0 / 6.0), (60.0, 1.0 / 12.0), (90.0, 0.0)];
+        let exact: [(f64, f64); 4] = [
+            (30.0, 0.25),
+            (45.0, 1.0 / 6.0),
+            (60.0, 1.0 / 12.0),
+            (90.0, 0.0),
+        ];
         for (deg, f) in exact {
             assert!((finnie_f(deg.to_radians()) - f).abs() < 1e-15, "{deg}");
         }
@@ -212,7 +220,10 @@ mod tests {
             }
         }
         let peak = 0.5 * (2.0f64 / 3.0).atan().to_degrees(); // tan 2g = 2/3
-        eprintln!("finnie peak at {:.4} deg (f = {:.6}); closed form {peak:.4} deg", best.0, best.1);
+        eprintln!(
+            "finnie peak at {:.4} deg (f = {:.6}); closed form {peak:.4} deg",
+            best.0, best.1
+        );
         assert!((best.0 - peak).abs() < 2e-4);
         assert!((best.0 - 16.9).abs() < 0.1);
         let g = (1.0f64 / 3.0).atan();
@@ -252,7 +263,10 @@ mod tests {
         let s = v0 * (2.0 * tend + (3.0 * tend).sin() / 3.0);
         let want = k * f0 * s / h;
         let rel = (w.abrasion[0] - want).abs() / want;
-        eprintln!("archard: V = {:.9e} m^3; reference k F s / H = {want:.9e}; rel {rel:.2e}", w.abrasion[0]);
+        eprintln!(
+            "archard: V = {:.9e} m^3; reference k F s / H = {want:.9e}; rel {rel:.2e}",
+            w.abrasion[0]
+        );
         assert!(rel < 1e-6);
         assert!((w.mean_pressure(0) - f0 / 0.01).abs() < 1e-6 * f0 / 0.01);
         assert!((w.mean_shear(0) - 0.4 * f0 / 0.01).abs() < 1e-6 * f0 / 0.01);

@@ -65,8 +65,10 @@ impl Placement {
         if !(a.norm() > 0.0 && a.norm().is_finite()) {
             bail!("axis = {:?}: expected a non-zero finite vector", self.axis);
         }
-        Ok(*Rotation3::from_axis_angle(&Unit::new_normalize(a), self.angle_deg.to_radians())
-            .matrix())
+        Ok(
+            *Rotation3::from_axis_angle(&Unit::new_normalize(a), self.angle_deg.to_radians())
+                .matrix(),
+        )
     }
 
     /// Applies the placement to a soup's corners.
@@ -131,9 +133,7 @@ fn finite(p: &[f64; 3], name: &str, t: usize, k: usize, line: Option<usize>) -> 
         Ok(V3::from(*p))
     } else {
         let at = line.map(|l| format!(" (line {l})")).unwrap_or_default();
-        bail!(
-            "{name}: triangle {t}, vertex {k}{at}: coordinates {p:?}: expected finite numbers"
-        )
+        bail!("{name}: triangle {t}, vertex {k}{at}: coordinates {p:?}: expected finite numbers")
     }
 }
 
@@ -206,7 +206,10 @@ fn parse_ascii(text: &str, name: &str) -> Result<TriangleSoup> {
         }
         let key = w[0].to_ascii_lowercase();
         let expect = |what: &str| {
-            anyhow::anyhow!("{name}: line {line}: expected {what}, found \"{}\"", raw.trim())
+            anyhow::anyhow!(
+                "{name}: line {line}: expected {what}, found \"{}\"",
+                raw.trim()
+            )
         };
         s = match (s, key.as_str()) {
             (S::Out, "solid") => {
@@ -219,12 +222,8 @@ fn parse_ascii(text: &str, name: &str) -> Result<TriangleSoup> {
                 S::Facet
             }
             (S::Solid, "endsolid") => S::Out,
-            (S::Solid, _) => {
-                return Err(expect("\"facet normal nx ny nz\" or \"endsolid\""))
-            }
-            (S::Facet, "outer") if w.len() == 2 && w[1].eq_ignore_ascii_case("loop") => {
-                S::Loop(0)
-            }
+            (S::Solid, _) => return Err(expect("\"facet normal nx ny nz\" or \"endsolid\"")),
+            (S::Facet, "outer") if w.len() == 2 && w[1].eq_ignore_ascii_case("loop") => S::Loop(0),
             (S::Facet, _) => return Err(expect("\"outer loop\"")),
             (S::Loop(k), "vertex") if k < 3 => {
                 let t = soup.triangles.len();
@@ -296,7 +295,11 @@ pub fn write_ascii(path: &Path, solid: &str, triangles: &[[V3; 3]]) -> Result<()
     let mut s = format!("solid {solid}\n");
     for t in triangles {
         let n = (t[1] - t[0]).cross(&(t[2] - t[0])).normalize();
-        let _ = writeln!(s, "  facet normal {:e} {:e} {:e}\n    outer loop", n[0], n[1], n[2]);
+        let _ = writeln!(
+            s,
+            "  facet normal {:e} {:e} {:e}\n    outer loop",
+            n[0], n[1], n[2]
+        );
         for v in t {
             let _ = writeln!(s, "      vertex {:e} {:e} {:e}", v[0], v[1], v[2]);
         }

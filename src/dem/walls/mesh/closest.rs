@@ -174,7 +174,10 @@ mod tests {
     fn each_region_is_reached() {
         let (c, n) = tri();
         let centre = (c[0] + c[1] + c[2]) / 3.0;
-        assert_eq!(closest_point(&(centre + n * 0.5), &c, &n).region, Region::Face);
+        assert_eq!(
+            closest_point(&(centre + n * 0.5), &c, &n).region,
+            Region::Face
+        );
         for k in 0..3 {
             let out = c[k] + (c[k] - centre) * 0.5 + n * 0.2;
             assert_eq!(closest_point(&out, &c, &n).region, Region::Vertex(k as u8));
@@ -188,7 +191,11 @@ mod tests {
 
     #[test]
     fn face_distance_equals_the_plane_formula_bit_for_bit() {
-        let c = [V3::new(0.0, 0.0, 0.0), V3::new(1.0, 0.0, 0.0), V3::new(0.0, 1.0, 0.0)];
+        let c = [
+            V3::new(0.0, 0.0, 0.0),
+            V3::new(1.0, 0.0, 0.0),
+            V3::new(0.0, 1.0, 0.0),
+        ];
         let n = V3::new(0.0, 0.0, 1.0);
         let p = V3::new(0.3, 0.2, 0.0123456789);
         let r = closest_point(&p, &c, &n);

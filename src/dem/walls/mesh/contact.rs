@@ -124,7 +124,11 @@ pub fn triangle_contact(mesh: &TriMesh, t: u32, x: &V3, r: f64) -> Option<(f64, 
         }
         Region::Edge(k) => {
             let d = cl.dist2.sqrt();
-            (Feature::Edge(mesh.tri_edges[t as usize][k as usize]), d, (x - cl.point) / d)
+            (
+                Feature::Edge(mesh.tri_edges[t as usize][k as usize]),
+                d,
+                (x - cl.point) / d,
+            )
         }
         Region::Vertex(k) => {
             let d = cl.dist2.sqrt();
@@ -171,7 +175,9 @@ pub fn mesh_contacts(
     for &t in candidates {
         if let Some((dist, contact)) = triangle_contact(mesh, t, x, r) {
             let dup = !matches!(contact.feature, Feature::Face(_))
-                && cands.iter().any(|c| c.alive && c.contact.feature == contact.feature);
+                && cands
+                    .iter()
+                    .any(|c| c.alive && c.contact.feature == contact.feature);
             cands.push(Candidate {
                 tri: t,
                 dist,

@@ -40,7 +40,10 @@ impl TriangleGrid {
     /// Grid for spheres of radius at most `reach` with cell size `cell` (enlarged if needed so
     /// that the box spans at most 2^21 cells per axis).
     pub fn with_cell(mesh: &TriMesh, reach: f64, cell: f64) -> TriangleGrid {
-        assert!(reach > 0.0 && cell > 0.0, "triangle grid: reach and cell must be > 0");
+        assert!(
+            reach > 0.0 && cell > 0.0,
+            "triangle grid: reach and cell must be > 0"
+        );
         let (lo, hi) = mesh.bounds();
         let (lo, hi) = if mesh.vertices.is_empty() {
             (V3::zeros(), V3::zeros())
@@ -60,7 +63,10 @@ impl TriangleGrid {
             let c = mesh.corners(t);
             let blo = c[0].inf(&c[1]).inf(&c[2]) - V3::repeat(reach);
             let bhi = c[0].sup(&c[1]).sup(&c[2]) + V3::repeat(reach);
-            let (i0, i1) = ([0, 1, 2].map(|a| idx(&blo, a)), [0, 1, 2].map(|a| idx(&bhi, a)));
+            let (i0, i1) = (
+                [0, 1, 2].map(|a| idx(&blo, a)),
+                [0, 1, 2].map(|a| idx(&bhi, a)),
+            );
             for i in i0[0]..=i1[0] {
                 for j in i0[1]..=i1[1] {
                     for k in i0[2]..=i1[2] {

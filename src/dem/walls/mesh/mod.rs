@@ -353,8 +353,12 @@ impl TriMesh {
                 1 => EdgeKind::Open,
                 2 => {
                     let (a, b) = (ts[0], ts[1]);
-                    let ka = self.tri_edges[a as usize].iter().position(|&x| x == e as u32);
-                    let kb = self.tri_edges[b as usize].iter().position(|&x| x == e as u32);
+                    let ka = self.tri_edges[a as usize]
+                        .iter()
+                        .position(|&x| x == e as u32);
+                    let kb = self.tri_edges[b as usize]
+                        .iter()
+                        .position(|&x| x == e as u32);
                     let (ka, kb) = (ka.unwrap(), kb.unwrap());
                     self.tri_neighbours[a as usize][ka] = b;
                     self.tri_neighbours[b as usize][kb] = a;
@@ -514,7 +518,13 @@ mod tests {
             t.swap(1, 2); // wound inwards: seen from the front (inside) every edge is concave
         }
         let m2 = TriMesh::from_indexed(m.vertices.clone(), m.triangles.clone(), 15.0);
-        assert_eq!(m2.edge_kind.iter().filter(|&&k| k == EdgeKind::Concave).count(), 12);
+        assert_eq!(
+            m2.edge_kind
+                .iter()
+                .filter(|&&k| k == EdgeKind::Concave)
+                .count(),
+            12
+        );
         let mut t3 = m2.triangles.clone();
         t3[0].swap(1, 2); // one triangle flipped: its 3 edges run the same way as neighbours'
         let m3 = TriMesh::from_indexed(m2.vertices.clone(), t3, 15.0);

@@ -219,7 +219,9 @@ impl MeshMotion {
     pub fn moves_geometry(&self) -> bool {
         matches!(
             self,
-            MeshMotion::Translation { .. } | MeshMotion::Rotation { .. } | MeshMotion::Vibration { .. }
+            MeshMotion::Translation { .. }
+                | MeshMotion::Rotation { .. }
+                | MeshMotion::Vibration { .. }
         )
     }
 }
@@ -242,7 +244,10 @@ mod tests {
             let fd = (m.position(&x0, t + h) - m.position(&x0, t - h)) / (2.0 * h);
             let y = m.position(&x0, t);
             let u = m.surface_velocity(&y, &V3::z(), t);
-            assert!((fd - u).norm() < 1e-7 * (1.0 + u.norm()), "{m:?}: {fd:?} vs {u:?}");
+            assert!(
+                (fd - u).norm() < 1e-7 * (1.0 + u.norm()),
+                "{m:?}: {fd:?} vs {u:?}"
+            );
         }
     }
 
@@ -256,7 +261,9 @@ mod tests {
         }
         .normalised()
         .unwrap();
-        let MeshMotion::Rotation { point, axis, .. } = m else { unreachable!() };
+        let MeshMotion::Rotation { point, axis, .. } = m else {
+            unreachable!()
+        };
         for _ in 0..1000 {
             let x0 = rand_v(&mut rng, 2.0);
             let t = rng.range(0.0, 100.0);
@@ -331,7 +338,10 @@ mod tests {
             assert!(u.dot(&V3::y()).abs() < 1e-12);
         }
         // a belt's geometry stays
-        assert_eq!(b.position(&V3::new(1.0, 2.0, 3.0), 5.0), V3::new(1.0, 2.0, 3.0));
+        assert_eq!(
+            b.position(&V3::new(1.0, 2.0, 3.0), 5.0),
+            V3::new(1.0, 2.0, 3.0)
+        );
         // over the pulley top (z above the axis) with axis +y, travel is +x
         let top = p.surface_velocity(&V3::new(1.0, 0.0, 1.0), &V3::z(), 0.0);
         assert!((top - V3::new(3.5, 0.0, 0.0)).norm() < 1e-12);
