@@ -10,6 +10,8 @@ use foamdem::dem::walls::mesh::contact::{
     mesh_contacts, ContactRule, ContactScratch, Feature, MeshContact,
 };
 use foamdem::dem::walls::mesh::grid::TriangleGrid;
+use foamdem::dem::walls::mesh::motion::MeshMotion;
+use foamdem::dem::walls::mesh::wall::MeshWall;
 use foamdem::dem::walls::mesh::{
     TriMesh, TriangleSoup, DEFAULT_SMOOTH_ANGLE_DEG, DEFAULT_WELD_REL,
 };
@@ -436,7 +438,7 @@ fn run(
     g: V3,
     steps: usize,
     dt: f64,
-    mut walls: impl FnMut(&V3, &mut Vec<(u32, V3, f64)>),
+    mut walls: impl FnMut(&V3, &mut Vec<(u32, V3, f64, V3)>),
     mut record: impl FnMut(usize, &Body),
 ) -> Body {
     let (r, rho) = (0.01, 2500.0);
@@ -449,7 +451,7 @@ fn run(
         walls(&b.x, &mut contacts);
         let (mut f, mut tq) = (g * m, V3::zeros());
         let mut next = Vec::new();
-        for &(key, n, overlap) in contacts.iter() {
+        for &(key, n, overlap, u) in contacts.iter() {
             let mut shear = hist
                 .iter()
                 .find(|h| h.0 == key)
@@ -457,7 +459,7 @@ fn run(
                 .unwrap_or_default();
             rotate_into_plane(&mut shear, &n);
             let arm = r - overlap;
-            let v_rel = b.v + b.w.cross(&(-n * arm));
+            let v_rel = b.v + b.w.cross(&(-n * arm)) - u;
             let c = ContactInput {
                 n,
                 overlap,
@@ -502,7 +504,7 @@ fn run(
 fn mesh_walls<'a>(
     mesh: &'a TriMesh,
     grid: &'a TriangleGrid,
-) -> impl FnMut(&V3, &mut Vec<(u32, V3, f64)>) + 'a {
+) -> impl FnMut(&V3, &mut Vec<(u32, V3, f64, V3)>) + 'a {
     let rule = ContactRule::for_mesh(mesh);
     let mut scratch = ContactScratch::default();
     let mut out = Vec::new();
@@ -517,16 +519,21 @@ fn mesh_walls<'a>(
             &mut scratch,
             &mut out,
         );
-        c.extend(out.iter().map(|k| (k.patch, k.n, k.overlap)));
+        c.extend(out.iter().map(|k| (k.patch, k.n, k.overlap, V3::zeros())));
     }
 }
 
-fn plane_walls(planes: Vec<Plane>) -> impl FnMut(&V3, &mut Vec<(u32, V3, f64)>) {
+fn plane_walls(planes: Vec<Plane>) -> impl FnMut(&V3, &mut Vec<(u32, V3, f64, V3)>) {
+    moving_plane_walls(planes, V3::zeros())
+}
+
+/// Plane walls whose surfaces move at velocity u (a belt).
+fn moving_plane_walls(planes: Vec<Plane>, u: V3) -> impl FnMut(&V3, &mut Vec<(u32, V3, f64, V3)>) {
     move |x, c| {
         c.clear();
         for (k, p) in planes.iter().enumerate() {
             if let Some(w) = p.contact(x, 0.01) {
-                c.push((k as u32, w.n, w.overlap));
+                c.push((k as u32, w.n, w.overlap, u));
             }
         }
     }
@@ -681,7 +688,7 @@ fn concave_corner_equals_two_plane_walls() {
     let (steps, dt) = (200_000, 2e-6);
     let mut both = 0;
     let mut pw = plane_walls(planes);
-    let counting = |x: &V3, c: &mut Vec<(u32, V3, f64)>| {
+    let counting = |x: &V3, c: &mut Vec<(u32, V3, f64, V3)>| {
         pw(x, c);
         both += (c.len() == 2) as usize;
     };
@@ -999,12 +1006,20 @@ fn case_geometry_generators_write_clean_meshes() {
             .args(args)
             .output()
             .expect("python3 runs");
-        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+        assert!(
+            st.status.success(),
+            "{}",
+            String::from_utf8_lossy(&st.stderr)
+        );
         String::from_utf8_lossy(&st.stdout).to_string()
     };
     let read = |p: PathBuf| {
         let m = stl::read_stl(&p, &Placement::default(), 1e-7, DEFAULT_SMOOTH_ANGLE_DEG).unwrap();
-        let rep = check_mesh(&m, &p.display().to_string(), Some((V3::new(-2.5, -1.5, 0.0), V3::new(2.0, 1.5, 2.5))));
+        let rep = check_mesh(
+            &m,
+            &p.display().to_string(),
+            Some((V3::new(-2.5, -1.5, 0.0), V3::new(2.0, 1.5, 2.5))),
+        );
         assert!(rep.ok(), "{:?}", rep.errors);
         assert_eq!(rep.misoriented_edges, 0, "{}", p.display());
         assert!(rep.warnings.is_empty(), "{:?}", rep.warnings);
@@ -1012,8 +1027,18 @@ fn case_geometry_generators_write_clean_meshes() {
     };
     let dir = tmp("chute");
     let log = gen("transferChute", &dir, &[]);
-    assert!(log.contains("meets") || log.contains("reaches the hood"), "{log}");
-    for part in ["feedBelt", "headPulley", "hood", "spoon", "receivingBelt", "sideWalls"] {
+    assert!(
+        log.contains("meets") || log.contains("reaches the hood"),
+        "{log}"
+    );
+    for part in [
+        "feedBelt",
+        "headPulley",
+        "hood",
+        "spoon",
+        "receivingBelt",
+        "sideWalls",
+    ] {
         let m = read(dir.join(format!("{part}.stl")));
         assert!(m.triangles.len() >= 100, "{part}");
     }
@@ -1029,7 +1054,10 @@ fn case_geometry_generators_write_clean_meshes() {
         let (lo, hi) = m.bounds();
         // bin diameter 0.3, converging height 0.125 / tan 30 + bin 0.4
         let h = 0.125 / 30f64.to_radians().tan() + 0.4;
-        assert!((hi[2] - lo[2] - h).abs() < 1e-6 && (hi[0] - lo[0] - 0.3).abs() < 1e-6, "{lo:?} {hi:?}");
+        assert!(
+            (hi[2] - lo[2] - h).abs() < 1e-6 && (hi[0] - lo[0] - 0.3).abs() < 1e-6,
+            "{lo:?} {hi:?}"
+        );
         if shape == "cone" {
             for t in 0..m.triangles.len() {
                 let c = m.corners(t as u32);
@@ -1037,7 +1065,141 @@ fn case_geometry_generators_write_clean_meshes() {
                 assert!(m.normals[t].dot(&V3::new(mid[0], mid[1], 0.0)) < 0.0);
             }
             // the orifice rim (60 edges) and the top rim are the only open edges
-            assert_eq!(m.edge_kind.iter().filter(|&&k| k == foamdem::dem::walls::mesh::EdgeKind::Open).count(), 120);
+            assert_eq!(
+                m.edge_kind
+                    .iter()
+                    .filter(|&&k| k == foamdem::dem::walls::mesh::EdgeKind::Open)
+                    .count(),
+                120
+            );
         }
     }
+}
+
+/// A sphere dropped at rest onto a belt (a tessellated plane whose surface moves at U along
+/// x): Coulomb sliding, then rolling at v = 2/7 U (momentum and angular momentum about the
+/// contact point); the same run on a moving plane wall to 1e-9.
+#[test]
+fn sphere_dropped_on_a_belt_rolls_at_two_sevenths_of_its_speed() {
+    let speed = 2.0;
+    let wall = MeshWall::new(
+        "belt",
+        random_plane(40, 2.0, 5),
+        MeshMotion::Belt {
+            direction: V3::x(),
+            speed,
+        },
+        0.012,
+    );
+    let rec = |_: usize, _: &Body| {};
+    let walls = {
+        let mut scratch = ContactScratch::default();
+        let mut out = Vec::new();
+        let wall = &wall;
+        move |x: &V3, c: &mut Vec<(u32, V3, f64, V3)>| {
+            c.clear();
+            wall.contacts(x, 0.01, &mut scratch, &mut out);
+            c.extend(out.iter().map(|k| {
+                (
+                    k.patch,
+                    k.n,
+                    k.overlap,
+                    wall.surface_velocity(&k.point, &k.n),
+                )
+            }));
+        }
+    };
+    let b0 = Body {
+        x: V3::new(0.5, 1.0, 0.0101),
+        v: V3::zeros(),
+        w: V3::zeros(),
+    };
+    let g = V3::new(0.0, 0.0, -9.81);
+    let (steps, dt) = (250_000, 2e-6);
+    let bm = run(b0, g, steps, dt, walls, rec);
+    let plane = Plane {
+        point: V3::zeros(),
+        normal: V3::z(),
+    };
+    let bp = run(
+        b0,
+        g,
+        steps,
+        dt,
+        moving_plane_walls(vec![plane], V3::x() * speed),
+        rec,
+    );
+    let want = 2.0 / 7.0 * speed;
+    let rel = (bm.v[0] - want) / want;
+    let d = (bm.v - bp.v).norm() / bp.v.norm();
+    eprintln!(
+        "figure: meshWalls/belt_rolling_speed = {:.6} m/s; reference {want:.6} (2/7 U, sliding then rolling); tolerance 1%; {}",
+        bm.v[0],
+        if rel.abs() < 0.01 { "pass" } else { "MISS" }
+    );
+    eprintln!("belt: mesh against moving plane wall, rel diff {d:.1e}");
+    assert!(rel.abs() < 0.01 && d <= 1e-9);
+}
+
+/// A rotating drum queried in its body frame equals the same drum with its vertices rotated,
+/// and the wall velocity at a contact is w a x (p - c), tangent to the drum.
+#[test]
+fn rotating_drum_body_frame_query_equals_the_moved_mesh() {
+    let (rad, nseg) = (0.3, 90);
+    let mut tris = Vec::new();
+    for k in 0..nseg {
+        let a0 = 2.0 * std::f64::consts::PI * k as f64 / nseg as f64;
+        let a1 = 2.0 * std::f64::consts::PI * (k + 1) as f64 / nseg as f64;
+        let p = |a: f64, y: f64| V3::new(rad * a.cos(), y, 0.5 + rad * a.sin());
+        tris.push([p(a0, 0.0), p(a1, 0.0), p(a1, 0.2)]);
+        tris.push([p(a0, 0.0), p(a1, 0.2), p(a0, 0.2)]);
+    }
+    let axis = V3::y();
+    let centre = V3::new(0.0, 0.0, 0.5);
+    let omega = 2.5;
+    let mut wall = MeshWall::new(
+        "drum",
+        mesh_of(tris),
+        MeshMotion::Rotation {
+            point: centre,
+            axis,
+            omega,
+        },
+        0.012,
+    );
+    let t = 0.37;
+    wall.set_time(t);
+    let moved = TriMesh::from_indexed(
+        wall.world_vertices(),
+        wall.mesh.triangles.clone(),
+        DEFAULT_SMOOTH_ANGLE_DEG,
+    );
+    let mut rng = Rng::new(21);
+    let mut scratch = ContactScratch::default();
+    let mut out = Vec::new();
+    let mut n_contacts = 0;
+    for _ in 0..3000 {
+        let a = rng.range(0.0, 2.0 * std::f64::consts::PI);
+        let d = rad - 0.01 + rng.range(-0.002, 0.004);
+        let x = centre + V3::new(d * a.cos(), rng.range(0.02, 0.18), d * a.sin());
+        wall.contacts(&x, 0.01, &mut scratch, &mut out);
+        let direct = contacts(&moved, &x, 0.01);
+        assert_eq!(out.len(), direct.len(), "{x:?}");
+        for (c, k) in out.iter().zip(&direct) {
+            assert_eq!(c.element, k.element);
+            assert!((c.overlap - k.overlap).abs() < 1e-12 && (c.n - k.n).norm() < 1e-12);
+            assert!((c.point - k.point).norm() < 1e-12);
+            let u = wall.surface_velocity(&c.point, &c.n);
+            assert!((u - axis.cross(&(c.point - centre)) * omega).norm() < 1e-15);
+            // a face of the polygonal drum is tangent to the circle through its points only
+            // at its middle: the velocity's normal part is at most w r sin(half segment)
+            assert!(
+                u.dot(&c.n).abs()
+                    <= omega * rad * (std::f64::consts::PI / nseg as f64).sin() + 1e-12
+            );
+            n_contacts += 1;
+        }
+    }
+    assert!(n_contacts > 1000);
+    eprintln!("drum: {n_contacts} contacts of the rotating drum equal the moved mesh's to 1e-12");
 }

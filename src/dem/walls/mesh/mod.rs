@@ -24,6 +24,7 @@ pub mod closest;
 pub mod contact;
 pub mod grid;
 pub mod motion;
+pub mod wall;
 
 use super::V3;
 use std::collections::HashMap;
