@@ -383,6 +383,25 @@ fn triangle_grid_equals_brute_force_and_benchmark() {
             g.entries()
         );
     }
+    {
+        // split of the cost: the grid lookup and bounding-sphere rejections alone
+        let t0 = std::time::Instant::now();
+        let mut kept = 0usize;
+        for _ in 0..reps {
+            for (x, r) in &pts {
+                for &t in grid.candidates(x) {
+                    let (m, rb) = mesh.bsphere[t as usize];
+                    kept += ((x - m).norm_squared() < (r + rb) * (r + rb)) as usize;
+                }
+            }
+        }
+        let rate = (reps * pts.len()) as f64 / t0.elapsed().as_secs_f64();
+        eprintln!(
+            "bench (loaded machine, not asserted): lookup + bounding spheres only {rate:.3e} queries/s, \
+             {:.1} triangles pass per query",
+            kept as f64 / (reps * pts.len()) as f64
+        );
+    }
     let plane = Plane {
         point: V3::zeros(),
         normal: V3::z(),

@@ -62,7 +62,9 @@ pub fn closest_point(p: &V3, c: &[V3; 3], n: &V3) -> Closest {
         n.dot(&(c[0] - c[2]).cross(&(q - c[2]))),
         n.dot(&(c[1] - c[0]).cross(&(q - c[0]))),
     ];
-    if w[0] >= 0.0 && w[1] >= 0.0 && w[2] >= 0.0 {
+    // a degenerate triangle (n = 0) has no face: its closest point is on its three segments
+    let degenerate = n.norm_squared() == 0.0;
+    if !degenerate && w[0] >= 0.0 && w[1] >= 0.0 && w[2] >= 0.0 {
         return Closest {
             point: q,
             region: Region::Face,
@@ -78,7 +80,7 @@ pub fn closest_point(p: &V3, c: &[V3; 3], n: &V3) -> Closest {
     };
     // corner j's weight negative: q is outside the edge opposite j, edge k = (j + 1) mod 3
     for j in 0..3 {
-        if w[j] < 0.0 {
+        if w[j] < 0.0 || degenerate {
             let k = (j + 1) % 3;
             let (a, b) = (&c[k], &c[(k + 1) % 3]);
             let (pt, s, d2) = on_segment(p, a, b);
@@ -99,17 +101,6 @@ pub fn closest_point(p: &V3, c: &[V3; 3], n: &V3) -> Closest {
                 };
             }
         }
-    }
-    if !best.dist2.is_finite() {
-        // a degenerate triangle (n = 0) has no negative weight: its nearest corner
-        let d: [f64; 3] = [0, 1, 2].map(|k| (p - c[k]).norm_squared());
-        let k = (0..3).min_by(|&i, &j| d[i].total_cmp(&d[j])).unwrap();
-        best = Closest {
-            point: c[k],
-            region: Region::Vertex(k as u8),
-            dist2: d[k],
-            height,
-        };
     }
     best
 }
@@ -168,6 +159,23 @@ mod tests {
                 Region::Vertex(k) => assert_eq!(r.point, c[k as usize]),
             }
         }
+    }
+
+    #[test]
+    fn degenerate_triangle_is_its_segments() {
+        let c = [
+            V3::new(0.0, 0.0, 0.0),
+            V3::new(1.0, 1.0, 0.0),
+            V3::new(2.0, 2.0, 0.0),
+        ];
+        let r = closest_point(&V3::new(1.0, 0.0, 0.5), &c, &V3::zeros());
+        assert!(
+            matches!(r.region, Region::Edge(0) | Region::Edge(2)),
+            "{:?}",
+            r.region
+        );
+        assert!((r.point - V3::new(0.5, 0.5, 0.0)).norm() < 1e-15);
+        assert!((r.dist2 - 0.75).abs() < 1e-15);
     }
 
     #[test]
