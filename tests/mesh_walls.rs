@@ -7,7 +7,7 @@ use foamdem::dem::rng::Rng;
 use foamdem::dem::walls::mesh::check::check_mesh;
 use foamdem::dem::walls::mesh::closest::closest_point;
 use foamdem::dem::walls::mesh::contact::{
-    mesh_contacts, ContactRule, ContactScratch, Feature, MeshContact,
+    inherited, mesh_contacts, ContactRule, ContactScratch, Feature, MeshContact,
 };
 use foamdem::dem::walls::mesh::grid::TriangleGrid;
 use foamdem::dem::walls::mesh::motion::MeshMotion;
@@ -458,6 +458,7 @@ fn run(
     steps: usize,
     dt: f64,
     mut walls: impl FnMut(&V3, &mut Vec<(u32, V3, f64, V3)>),
+    carries: impl Fn(u32, &[u32]) -> Option<usize>,
     mut record: impl FnMut(usize, &Body),
 ) -> Body {
     let (r, rho) = (0.01, 2500.0);
@@ -470,12 +471,10 @@ fn run(
         walls(&b.x, &mut contacts);
         let (mut f, mut tq) = (g * m, V3::zeros());
         let mut next = Vec::new();
+        let old: Vec<u32> = hist.iter().map(|h| h.0).collect();
         for &(key, n, overlap, u) in contacts.iter() {
-            let mut shear = hist
-                .iter()
-                .find(|h| h.0 == key)
-                .map(|h| h.1)
-                .unwrap_or_default();
+            // the history this contact continues (same key, or as the wall says)
+            let mut shear = carries(key, &old).map(|i| hist[i].1).unwrap_or_default();
             rotate_into_plane(&mut shear, &n);
             let arm = r - overlap;
             let v_rel = b.v + b.w.cross(&(-n * arm)) - u;
@@ -519,7 +518,12 @@ fn run(
     b
 }
 
-/// Contacts of the mesh as (history key = patch, normal, overlap).
+/// A plane wall's contact continues the previous one with its key.
+fn exact(key: u32, old: &[u32]) -> Option<usize> {
+    old.iter().position(|&e| e == key)
+}
+
+/// Contacts of the mesh as (history key = element, normal, overlap, wall velocity).
 fn mesh_walls<'a>(
     mesh: &'a TriMesh,
     grid: &'a TriangleGrid,
@@ -538,7 +542,7 @@ fn mesh_walls<'a>(
             &mut scratch,
             &mut out,
         );
-        c.extend(out.iter().map(|k| (k.patch, k.n, k.overlap, V3::zeros())));
+        c.extend(out.iter().map(|k| (k.element, k.n, k.overlap, V3::zeros())));
     }
 }
 
@@ -589,22 +593,38 @@ fn sphere_slides_and_rolls_across_a_tessellated_plane_as_on_a_plane() {
         let dt = 2e-6;
         let steps = 500_000; // 1 s
         let mut traj_p = Vec::new();
-        let bp = run(b0, g, steps, dt, plane_walls(vec![plane]), |s, b| {
+        let bp = run(b0, g, steps, dt, plane_walls(vec![plane]), exact, |s, b| {
             if s % 1000 == 0 {
                 traj_p.push(*b)
             }
         });
         let mut worst: f64 = 0.0;
         let mut k = 0;
-        let bm = run(b0, g, steps, dt, mesh_walls(&mesh, &grid), |s, b| {
-            if s % 1000 == 0 {
-                let p = traj_p[k];
-                k += 1;
-                let dx = (b.x - p.x).norm() / p.x.norm();
-                let dv = (b.v - p.v).norm() / p.v.norm();
-                worst = worst.max(dx).max(dv);
+        let handovers = std::cell::Cell::new(0usize);
+        let carries = |k: u32, old: &[u32]| {
+            let i = inherited(&mesh, k, old);
+            if let Some(i) = i {
+                handovers.set(handovers.get() + (old[i] != k) as usize);
             }
-        });
+            i
+        };
+        let bm = run(
+            b0,
+            g,
+            steps,
+            dt,
+            mesh_walls(&mesh, &grid),
+            carries,
+            |s, b| {
+                if s % 1000 == 0 {
+                    let p = traj_p[k];
+                    k += 1;
+                    let dx = (b.x - p.x).norm() / p.x.norm();
+                    let dv = (b.v - p.v).norm() / p.v.norm();
+                    worst = worst.max(dx).max(dv);
+                }
+            },
+        );
         let travelled = (bm.x - b0.x).norm();
         let speed = bp.v.norm();
         let rolling = 5.0 / 7.0 * v0.norm();
@@ -623,7 +643,16 @@ fn sphere_slides_and_rolls_across_a_tessellated_plane_as_on_a_plane() {
                 "MISS"
             }
         );
+        eprintln!(
+            "tessellated plane: {} contact handovers between triangles",
+            handovers.get()
+        );
         assert!(travelled > 0.5, "crossed many triangles: {travelled} m");
+        assert!(
+            handovers.get() > 10,
+            "the history crossed edges: {}",
+            handovers.get()
+        );
         assert!(worst <= 1e-9, "tilt {tilt_deg}: {worst}");
         assert!(
             ((speed - rolling) / rolling).abs() < 0.01,
@@ -661,8 +690,16 @@ fn bounce_on_two_triangles_equals_the_plane_wall() {
     };
     let g = V3::zeros();
     let (steps, dt) = (20_000, 1e-6);
-    let bp = run(b0, g, steps, dt, plane_walls(vec![plane]), |_, _| {});
-    let bm = run(b0, g, steps, dt, mesh_walls(&mesh, &grid), |_, _| {});
+    let bp = run(b0, g, steps, dt, plane_walls(vec![plane]), exact, |_, _| {});
+    let bm = run(
+        b0,
+        g,
+        steps,
+        dt,
+        mesh_walls(&mesh, &grid),
+        |k, o: &[u32]| inherited(&mesh, k, o),
+        |_, _| {},
+    );
     let d = (bm.v - bp.v).norm() / bp.v.norm();
     let e = bp.v[2] / 1.0;
     eprintln!(
@@ -711,8 +748,16 @@ fn concave_corner_equals_two_plane_walls() {
         pw(x, c);
         both += (c.len() == 2) as usize;
     };
-    let bp = run(b0, g, steps, dt, counting, |_, _| {});
-    let bm = run(b0, g, steps, dt, mesh_walls(&mesh, &grid), |_, _| {});
+    let bp = run(b0, g, steps, dt, counting, exact, |_, _| {});
+    let bm = run(
+        b0,
+        g,
+        steps,
+        dt,
+        mesh_walls(&mesh, &grid),
+        |k, o: &[u32]| inherited(&mesh, k, o),
+        |_, _| {},
+    );
     let d = (bm.x - bp.x).norm() / bp.x.norm();
     eprintln!(
         "concave corner: {both} force evaluations touching both walls; final x mesh {:?} \
@@ -1120,7 +1165,7 @@ fn sphere_dropped_on_a_belt_rolls_at_two_sevenths_of_its_speed() {
             wall.contacts(x, 0.01, &mut scratch, &mut out);
             c.extend(out.iter().map(|k| {
                 (
-                    k.patch,
+                    k.element,
                     k.n,
                     k.overlap,
                     wall.surface_velocity(&k.point, &k.n),
@@ -1135,7 +1180,15 @@ fn sphere_dropped_on_a_belt_rolls_at_two_sevenths_of_its_speed() {
     };
     let g = V3::new(0.0, 0.0, -9.81);
     let (steps, dt) = (250_000, 2e-6);
-    let bm = run(b0, g, steps, dt, walls, rec);
+    let bm = run(
+        b0,
+        g,
+        steps,
+        dt,
+        walls,
+        |k, o: &[u32]| inherited(&wall.mesh, k, o),
+        rec,
+    );
     let plane = Plane {
         point: V3::zeros(),
         normal: V3::z(),
@@ -1146,6 +1199,7 @@ fn sphere_dropped_on_a_belt_rolls_at_two_sevenths_of_its_speed() {
         steps,
         dt,
         moving_plane_walls(vec![plane], V3::x() * speed),
+        exact,
         rec,
     );
     let want = 2.0 / 7.0 * speed;

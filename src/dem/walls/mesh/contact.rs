@@ -97,6 +97,17 @@ pub struct ContactScratch {
     cands: Vec<Candidate>,
 }
 
+/// Which of a particle's previous contacts with this mesh (their elements, `old`) a new
+/// contact on `element` continues, so that it keeps that contact's tangential history: the one
+/// on the same element, else one on the same smooth patch (the contact point crossed an edge
+/// of a smooth surface); `None` for a new contact.
+#[inline]
+pub fn inherited(mesh: &TriMesh, element: u32, old: &[u32]) -> Option<usize> {
+    old.iter()
+        .position(|&e| e == element)
+        .or_else(|| old.iter().position(|&e| mesh.same_patch(e, element)))
+}
+
 /// The contact (overlap > 0) of a sphere (centre x, radius r) with triangle t alone, before
 /// the rule. Returns (distance, contact).
 #[inline(always)]
