@@ -996,6 +996,17 @@ fn mesh_checks_degenerate_open_nonmanifold_and_units() {
         "{w}"
     );
     assert!((rep.scale_ratio - 500.0).abs() < 1e-9);
+    let lines = rep.lines("hopper.stl");
+    assert!(
+        lines[0].starts_with("mesh hopper.stl: 12 triangles, 8 vertices, 6 smooth patches, 0 open"),
+        "{}",
+        lines[0]
+    );
+    assert!(
+        lines[1].starts_with("warning: hopper.stl: the mesh is 500.000x"),
+        "{}",
+        lines[1]
+    );
     let ok = check_mesh(
         &mesh_of(cube_soup(1.0)),
         "box.stl",

@@ -46,6 +46,29 @@ impl MeshReport {
     pub fn ok(&self) -> bool {
         self.errors.is_empty()
     }
+
+    /// The lines `foamdem check` prints for this mesh: a summary, then each error and warning.
+    pub fn lines(&self, name: &str) -> Vec<String> {
+        let (lo, hi) = self.bounds;
+        let mut out = vec![format!(
+            "mesh {name}: {} triangles, {} vertices, {} smooth patches, {} open and {} \
+             non-manifold edges, box ({:.4}, {:.4}, {:.4}) to ({:.4}, {:.4}, {:.4}) m",
+            self.n_triangles,
+            self.n_vertices,
+            self.patches,
+            self.open_edges,
+            self.non_manifold_edges,
+            lo[0],
+            lo[1],
+            lo[2],
+            hi[0],
+            hi[1],
+            hi[2]
+        )];
+        out.extend(self.errors.iter().map(|e| format!("error: {e}")));
+        out.extend(self.warnings.iter().map(|w| format!("warning: {w}")));
+        out
+    }
 }
 
 /// The unit factor to suggest for a mesh `ratio` times the domain's size, with its name.
@@ -104,7 +127,7 @@ pub fn check_mesh(mesh: &TriMesh, name: &str, domain: Option<(V3, V3)>) -> MeshR
             let v = mesh.triangles[t as usize];
             v[0] == v[1] || v[1] == v[2] || v[2] == v[0]
         };
-        if collapsed || !(a > 1e-12 * l2) {
+        if collapsed || a.partial_cmp(&(1e-12 * l2)) != Some(std::cmp::Ordering::Greater) {
             r.degenerate += 1;
             if first.len() < 5 {
                 first.push(t);
@@ -142,7 +165,7 @@ pub fn check_mesh(mesh: &TriMesh, name: &str, domain: Option<(V3, V3)>) -> MeshR
         let (lo, hi) = r.bounds;
         let ratio = (hi - lo).norm() / (dhi - dlo).norm();
         r.scale_ratio = ratio;
-        if ratio > 10.0 || ratio < 0.1 {
+        if !(0.1..=10.0).contains(&ratio) {
             let (f, unit) = suggest_scale(ratio);
             let size = if ratio >= 1.0 {
                 format!("{ratio:.3}x")
