@@ -1287,3 +1287,43 @@ fn rotating_drum_body_frame_query_equals_the_moved_mesh() {
     assert!(n_contacts > 1000);
     eprintln!("drum: {n_contacts} contacts of the rotating drum equal the moved mesh's to 1e-12");
 }
+
+/// A 1 m plate of two triangles tilted at 45 degrees: its cells form a slab along the plate
+/// (not its 83,000-cell box) and still list it for every sphere that touches it.
+#[test]
+fn tilted_plate_fills_a_slab_of_cells() {
+    let s = 0.5f64.sqrt();
+    let p = |x: f64, t: f64| V3::new(x, t * s, t * s);
+    let mesh = mesh_of(vec![
+        [p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0)],
+        [p(0.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)],
+    ]);
+    let grid = TriangleGrid::build(&mesh, 0.012);
+    let mut rng = Rng::new(8);
+    let mut touching = 0;
+    for _ in 0..200_000 {
+        let x = V3::new(
+            rng.range(-0.02, 1.02),
+            rng.range(-0.02, 0.73),
+            rng.range(-0.02, 0.73),
+        );
+        let r = rng.range(0.001, 0.012);
+        let cand = grid.candidates(&x);
+        for t in 0..2u32 {
+            let d2 = closest_point(&x, &mesh.corners(t), &mesh.normals[t as usize]).dist2;
+            if d2 < r * r {
+                touching += 1;
+                assert!(
+                    cand.contains(&t),
+                    "{x:?} r {r} touches {t} but the cell misses it"
+                );
+            }
+        }
+    }
+    eprintln!(
+        "tilted plate: {} grid entries, {touching} touching spheres all listed",
+        grid.entries()
+    );
+    assert!(touching > 1000);
+    assert!(grid.entries() < 15_000, "{} entries", grid.entries());
+}

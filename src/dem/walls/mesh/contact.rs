@@ -25,12 +25,19 @@
 //!    over a shared edge gives two face contacts or a face and an edge one, all with the same
 //!    normal and overlap to round-off) become one contact, as do the several face contacts of
 //!    a finely tessellated concave surface; a concave corner sharper than the smooth angle
-//!    (two perpendicular plates) keeps two contacts, exactly like two plane walls.
+//!    (two perpendicular plates) keeps two contacts, exactly like two plane walls. The merge
+//!    looks at normals only, not at connectivity: two overlapping sheets touching a sphere
+//!    from one side (a duplicated liner in a bad STL) also give one contact, the deeper.
+//!    A concave fold whose angle is close to the smooth angle switches between one and two
+//!    contacts as its tessellation crosses it: choose the smooth angle away from the
+//!    geometry's fold angles.
+//!
+//! A centre exactly on the surface (distance 0) has no normal and gets no contact.
 //!
 //! Each contact carries its element (triangle) and its patch: when the element of a
 //! particle's contact changes from one step to the next within one patch
 //! ([`TriMesh::same_patch`]), it is the same contact crossing a smooth edge and keeps its
-//! tangential history.
+//! tangential history; [`inherited`] picks the previous contact a new one continues.
 //!
 //! Allocation-free after warm-up: the caller owns the scratch and output vectors.
 

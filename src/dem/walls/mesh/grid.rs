@@ -2,7 +2,9 @@
 //! occupied cell listing the triangles whose bounding box, inflated by the reach, meets it.
 //!
 //! Algorithm: with reach `R` (largest particle radius plus the neighbour skin) and cell size
-//! `h` (default `2 R`), triangle t goes into every cell its box `[lo_t - R, hi_t + R]` meets. A
+//! `h` (default `2 R`), triangle t goes into every cell its box `[lo_t - R, hi_t + R]` meets,
+//! except cells whose centre lies farther than `R + sqrt(3) h / 2` from the triangle's plane or
+//! from its bounding sphere (no point of such a cell is within R of the triangle). A
 //! sphere of radius r <= R centred at x touches t only if x lies in that inflated box (the
 //! distance to t is at least the distance to its box), so the one cell containing x lists every
 //! triangle the sphere can touch: a query is one hash lookup, with no duplicates to remove.
@@ -59,8 +61,15 @@ impl TriangleGrid {
             (((p[a] - origin[a]) * inv_cell).floor() as i64).clamp(0, dims[a] - 1)
         };
         let mut pairs: Vec<(u64, u32)> = Vec::new();
+        // a cell whose centre is farther than reach + half its diagonal from the triangle's
+        // plane or bounding sphere holds no point within reach of it: skipped, so a large
+        // tilted plate fills a slab of cells, not its whole box
+        let half_diag = 0.5 * 3f64.sqrt() * cell;
+        let slack = reach + half_diag;
         for t in 0..mesh.triangles.len() as u32 {
             let c = mesh.corners(t);
+            let n = mesh.normals[t as usize];
+            let (m, rb) = mesh.bsphere[t as usize];
             let blo = c[0].inf(&c[1]).inf(&c[2]) - V3::repeat(reach);
             let bhi = c[0].sup(&c[1]).sup(&c[2]) + V3::repeat(reach);
             let (i0, i1) = (
@@ -70,7 +79,13 @@ impl TriangleGrid {
             for i in i0[0]..=i1[0] {
                 for j in i0[1]..=i1[1] {
                     for k in i0[2]..=i1[2] {
-                        pairs.push((key(i, j, k), t));
+                        let centre =
+                            origin + V3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5) * cell;
+                        let far_plane = n.dot(&(centre - c[0])).abs() > slack * (1.0 + 1e-12);
+                        let far_sphere = (centre - m).norm() > (slack + rb) * (1.0 + 1e-12);
+                        if !far_plane && !far_sphere {
+                            pairs.push((key(i, j, k), t));
+                        }
                     }
                 }
             }
