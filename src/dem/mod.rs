@@ -27,3 +27,4 @@ pub mod state;
 pub mod team;
 pub mod timestep;
 pub mod walls;
+pub mod wear;

@@ -5,7 +5,9 @@
 
 pub mod progress;
 pub mod restart;
+pub mod stl;
 pub mod vtk;
+pub mod vtp;
 
 /// The case schema moved to `crate::case`; this alias keeps `crate::io::config::...` paths
 /// working for code written before the move.

@@ -9,6 +9,7 @@
 
 pub mod contacts;
 pub mod cylinder;
+pub mod mesh;
 pub mod plane;
 
 pub use contacts::WallContacts;
