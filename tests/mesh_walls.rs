@@ -15,7 +15,7 @@ use foamdem::dem::walls::mesh::wall::MeshWall;
 use foamdem::dem::walls::mesh::{
     TriMesh, TriangleSoup, DEFAULT_SMOOTH_ANGLE_DEG, DEFAULT_WELD_REL,
 };
-use foamdem::dem::walls::{Plane, V3};
+use foamdem::dem::walls::{Plane, WallShape, V3};
 use foamdem::dem::wear::TriangleWear;
 use foamdem::io::stl::{self, Placement};
 use foamdem::io::vtp;
