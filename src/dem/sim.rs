@@ -178,6 +178,14 @@ impl Simulation {
     pub fn set_external_forces(&mut self, ext: ExternalForces) {
         self.external = Some(ext);
         self.drag_since = self.time;
+        // the impulse sums start now (a restart file may hold an interval's partial sums)
+        if let Some(d) = ext.implicit_drag {
+            self.particles
+                .props
+                .get_mut(d.impulse)
+                .iter_mut()
+                .for_each(|j| *j = V3::zeros());
+        }
     }
 
     /// The drag impulse of every particle [N s] summed since the last call (or since
