@@ -200,3 +200,32 @@ fn springs_survive_a_reorder_and_a_forced_rebuild_by_key() {
     );
     assert!(worst <= 1e-15, "largest relative change {worst:e}");
 }
+
+/// A restart file of the previous format (version 2) is refused with a message naming the
+/// file and both versions (the cases look for "restart version" to settle again).
+#[test]
+fn an_old_restart_format_is_refused_by_name() {
+    let dir = std::env::temp_dir().join(format!("foamdem-oldrestart-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("old.bin");
+    let mut bytes = b"FOAMDEM-RESTART\0".to_vec();
+    bytes.extend_from_slice(&2u64.to_le_bytes());
+    bytes.extend_from_slice(&[0u8; 64]);
+    std::fs::write(&file, &bytes).unwrap();
+    let cfg = foamdem::case::Config::parse(
+        &bed_case(r#"{ "model": "hooke", "kn": 1000 }"#, "", 10, 0.02),
+        "test",
+    )
+    .unwrap();
+    let mut sim = foamdem::dem::sim::Simulation::from_config_unstarted(&cfg).unwrap();
+    let err = format!("{:#}", foamdem::io::restart::read(&mut sim, &file).unwrap_err());
+    let head = format!("{:#}", foamdem::io::restart::check_header(&file).unwrap_err());
+    std::fs::remove_dir_all(&dir).ok();
+    eprintln!("{err}");
+    for e in [&err, &head] {
+        assert!(
+            e.contains("old.bin") && e.contains("restart version 2: expected 3"),
+            "{e}"
+        );
+    }
+}

@@ -9,7 +9,7 @@
 //! `sim` (a run's state and how it is built from a `Setup`), `spec` (what model specs share).
 //!
 //! May import: std, nalgebra, rayon, serde (each model's input spec is declared beside it),
-//! anyhow, `crate::timers`. Never `crate::coupling` or `crate::case`: outside forces come in as
+//! anyhow, the crate's timers. Never the coupling or the case schema: outside forces come in as
 //! registered columns (`sim::ExternalForces`), the case schema builds a `sim::Setup`.
 
 pub mod contact;
