@@ -3,7 +3,8 @@
 //! What lives where: `state` (the per-particle column registry) and `particles` (the core
 //! columns); `step` (the time step, stage by stage), `forces` (the fused force evaluation run
 //! by the thread team of `team`), `integration` (Verlet kicks, exact drag step); `contact/`
-//! (one file per contact or rolling law, registered in `contact_laws!`/`rolling_laws!`),
+//! (one file per contact law, `rolling/` one per rolling law, registered in `contact_laws!` /
+//! `rolling_laws!`),
 //! `walls/` (one file per shape, registered in `wall_shapes!`; the particle-wall contact list),
 //! `neighbours` (cells, Verlet list, reorder), `insertion`, `materials`, `timestep` (limits),
 //! `sim` (a run's state and how it is built from a `Setup`), `spec` (what model specs share).
