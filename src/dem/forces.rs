@@ -330,26 +330,37 @@ pub(crate) fn all_forces<C: ContactLaw, R: RollingLaw>(
         };
         let h = 0.5 * dt;
         let mut far = drift && !have_x0;
-        for k in 0..hi - lo {
-            let i = lo + k;
-            let r0 = if have_x0 { &x0[i] } else { &zero };
-            let d2 = verlet_one(
-                &mut x[k],
-                &mut v[k],
-                &mut w[k],
-                &f[i],
-                &t[i],
-                inv_mass[i],
-                inv_inertia[i],
-                h,
-                drag,
-                i,
-                imp.get_mut(k),
-                kicks,
-                drift,
-                r0,
-            );
-            far |= drift && have_x0 && d2 > lim2;
+        // the particle loop, written once, instantiated with and without drag impulses (so
+        // that the loop without drag carries no impulse bookkeeping)
+        macro_rules! particles {
+            (|$k:ident| $impulse:expr) => {
+                for $k in 0..hi - lo {
+                    let i = lo + $k;
+                    let r0 = if have_x0 { &x0[i] } else { &zero };
+                    let d2 = verlet_one(
+                        &mut x[$k],
+                        &mut v[$k],
+                        &mut w[$k],
+                        &f[i],
+                        &t[i],
+                        inv_mass[i],
+                        inv_inertia[i],
+                        h,
+                        drag,
+                        i,
+                        $impulse,
+                        kicks,
+                        drift,
+                        r0,
+                    );
+                    far |= drift && have_x0 && d2 > lim2;
+                }
+            };
+        }
+        if drag.is_some() {
+            particles!(|k| imp.get_mut(k));
+        } else {
+            particles!(|k| None);
         }
         far
     };
