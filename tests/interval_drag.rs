@@ -37,10 +37,16 @@ fn fluid_gets_minus_the_particles_drag_impulse_over_the_interval() {
     let uf = V3::zeros();
     // the provider's columns, as the coupling registers them
     let props = &mut sim.particles.props;
-    let force = props.register("_fluid_force_other", V3::zeros(), false, 1).unwrap();
+    let force = props
+        .register("_fluid_force_other", V3::zeros(), false, 1)
+        .unwrap();
     let b = props.register("drag_beta", 0.0, true, 1).unwrap();
-    let u = props.register("fluid_velocity", V3::zeros(), true, 1).unwrap();
-    let j = props.register("_drag_impulse", V3::zeros(), false, 1).unwrap();
+    let u = props
+        .register("fluid_velocity", V3::zeros(), true, 1)
+        .unwrap();
+    let j = props
+        .register("_drag_impulse", V3::zeros(), false, 1)
+        .unwrap();
     props.get_mut(b)[0] = beta;
     props.get_mut(u)[0] = uf;
     sim.set_external_forces(ExternalForces {
@@ -60,7 +66,11 @@ fn fluid_gets_minus_the_particles_drag_impulse_over_the_interval() {
         "slip {:.6} -> {:.6} m/s over T = {t_int:e} s; drag impulse {:e} N s, m dv {:e} N s",
         v0[0], v1[0], impulse[0][0], exact[0]
     );
-    assert!((v1[0] / v0[0] - 0.1).abs() < 1e-12, "slip ratio {}", v1[0] / v0[0]);
+    assert!(
+        (v1[0] / v0[0] - 0.1).abs() < 1e-12,
+        "slip ratio {}",
+        v1[0] / v0[0]
+    );
     assert!((impulse[0] - exact).norm() <= 1e-12 * exact.norm());
     assert!((span - t_int).abs() <= 1e-15 * t_int);
 
@@ -90,7 +100,18 @@ fn fluid_gets_minus_the_particles_drag_impulse_over_the_interval() {
     )
     .unwrap();
     let mean = vec![impulse[0] / span];
-    let on_fluid = use_mean_drag(&map, &mean, &exchanged, &fluid_u, &volume, &mut out).unwrap();
+    // the particle's slip decays 10x within the interval: it is a fast one
+    let on_fluid = use_mean_drag(
+        &map,
+        &mean,
+        &[instant],
+        &[true],
+        &exchanged,
+        &fluid_u,
+        &volume,
+        &mut out,
+    )
+    .unwrap();
     // the fluid's momentum source over the interval, at the held fluid velocity
     let source = -((fluid_u[0] - out.us[0]) * out.ksl[0] + out.f_explicit[0]) * volume[0] * span;
     let err = (source + impulse[0]).norm() / impulse[0].norm();

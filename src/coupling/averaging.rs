@@ -254,9 +254,19 @@ pub fn average(
 /// In a cell with Ksl_c = 0, Us stays and f_c = (Dm_c + E_c) / V_c. With the fluid velocity
 /// held at U, the fluid's momentum source over the interval is then -sum_p J_p. Particles
 /// outside the mesh (no cell) carry nothing. Returns the force on the fluid [N].
+///
+/// Only particles marked `fast` (relaxation time m/beta shorter than the interval: their slip
+/// changes within it) hand over their mean; the others count with their drag at the exchange
+/// (`instant_drag`), and cells that hold no fast particle keep what `average` set. The mean is
+/// known only after the interval, so it reaches the fluid one interval late: for the slow,
+/// heavy particles of a dense bed that lag turns the drag, which the fluid otherwise takes
+/// implicitly, into an explicit one and the bed's gas blows up (cases/fluidisedBed at 0.024 s).
+#[allow(clippy::too_many_arguments)]
 pub fn use_mean_drag(
     map: &CellWeights,
     mean_drag: &[Vector3<f64>],
+    instant_drag: &[Vector3<f64>],
+    fast: &[bool],
     exchanged: &[Vector3<f64>],
     fluid_u: &[Vector3<f64>],
     cell_volume: &[f64],
@@ -264,7 +274,11 @@ pub fn use_mean_drag(
 ) -> Result<Vector3<f64>> {
     let (np, nc) = (mean_drag.len(), fluid_u.len());
     ensure!(
-        exchanged.len() == np && out.ksl.len() == nc && cell_volume.len() == nc,
+        exchanged.len() == np
+            && instant_drag.len() == np
+            && fast.len() == np
+            && out.ksl.len() == nc
+            && cell_volume.len() == nc,
         "averaging (mean drag): {np} mean drags, {} exchanged forces, {} Ksl, {} volumes for \
          {nc} cells: expected one per particle and per cell (after `average`)",
         exchanged.len(),
@@ -276,18 +290,27 @@ pub fn use_mean_drag(
         v.clear();
         v.resize(nc, Vector3::zeros());
     }
-    // scatter in particle order (reproducible sums)
+    // scatter in particle order (reproducible sums); a cell with a fast particle is redone
+    let mut touched = vec![false; nc];
     for p in 0..np {
+        let d = if fast[p] {
+            mean_drag[p]
+        } else {
+            instant_drag[p]
+        };
         for k in map.offsets[p]..map.offsets[p + 1] {
             let (c, w) = (map.cells[k] as usize, map.weights[k]);
-            out.drag_sum[c] += mean_drag[p] * w;
+            out.drag_sum[c] += d * w;
             out.exch_sum[c] += exchanged[p] * w;
+            touched[c] |= fast[p];
         }
     }
     let mut force_on_fluid = Vector3::zeros();
     for c in 0..nc {
         let (d, e, v) = (out.drag_sum[c], out.exch_sum[c], cell_volume[c]);
-        if out.ksl[c] > 0.0 {
+        if !touched[c] {
+            // as `average` left it
+        } else if out.ksl[c] > 0.0 {
             out.us[c] = fluid_u[c] - d / (out.ksl[c] * v);
             out.f_explicit[c] = e / v;
         } else {

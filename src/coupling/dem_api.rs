@@ -38,6 +38,8 @@ pub struct ParticleView<'a> {
     pub v: &'a [V3],
     /// Radii [m].
     pub radius: &'a [f64],
+    /// Masses [kg].
+    pub mass: &'a [f64],
 }
 
 /// The particles' positions, velocities and radii.
@@ -47,6 +49,7 @@ pub fn view(sim: &Simulation) -> ParticleView<'_> {
         x: &p.x,
         v: &p.v,
         radius: &p.radius,
+        mass: &p.mass,
     }
 }
 
@@ -92,13 +95,13 @@ pub fn register_slip_history(sim: &mut Simulation) -> Result<Prop<V3>> {
 /// The particles' fluid cells from the last exchange (-1: none yet, or outside) into `cells`.
 pub fn read_cells(sim: &Simulation, props: &CouplingProps, cells: &mut Vec<i64>) {
     cells.clear();
-    cells.extend(
-        sim.particles
-            .props
-            .get(props.cell)
-            .iter()
-            .map(|&c| if c == OUTSIDE { -1 } else { c as i64 }),
-    );
+    cells.extend(sim.particles.props.get(props.cell).iter().map(|&c| {
+        if c == OUTSIDE {
+            -1
+        } else {
+            c as i64
+        }
+    }));
 }
 
 /// Stores the located cells on the particles.

@@ -16,8 +16,10 @@
 //! exactly in every half kick, so fine particles whose relaxation time m/beta is shorter than
 //! the coupling interval (or even the DEM step) stay stable and accurate.
 
+use crate::case::{CasePaths, Config, CouplingSpec};
 use crate::coupling::averaging::{self, AveragingInputs, CellExchange};
 use crate::coupling::dem_api;
+use crate::coupling::face_alpha_sampler::FaceAlphaSampler;
 use crate::coupling::forces::{
     CellValue, FluidCells, FluidVelocity, ForceSet, ModelType, ParticleForces, ParticleInputs,
     OUTSIDE,
@@ -25,14 +27,12 @@ use crate::coupling::forces::{
 use crate::coupling::link::{
     self, CouplingFields, DemSide, FluidFields, Link, PressureModel, Step,
 };
-use crate::coupling::face_alpha_sampler::FaceAlphaSampler;
 use crate::coupling::locate::Locator;
 use crate::coupling::smoothing::Smoother;
 use crate::coupling::voidage::Voidage;
 use crate::dem::particles::V3;
 use crate::dem::sim::Simulation;
 use crate::dem::walls;
-use crate::case::{CasePaths, Config, CouplingSpec};
 use crate::io::progress::Progress;
 use crate::io::vtk::VtkWriter;
 use anyhow::{Context, Result};
@@ -325,9 +325,18 @@ impl<'a> Coupling<'a> {
         )?;
         // the drag the particles really took over the interval just advanced, as its mean
         if let Some(mean) = dem_api::take_mean_drag(sim) {
+            // the particles whose slip relaxes within the interval (m / beta < T)
+            let (mass, beta, t) = (
+                dem_api::view(sim).mass,
+                &self.pforces.beta,
+                self.spec.coupling_time,
+            );
+            let fast: Vec<bool> = (0..mean.len()).map(|p| mass[p] < beta[p] * t).collect();
             averaging::use_mean_drag(
                 &self.voidage.weights(),
                 &mean,
+                &self.pforces.drag,
+                &fast,
                 &self.pforces.exchanged,
                 &self.u,
                 &self.volumes,
