@@ -72,7 +72,7 @@ def foamdem(case_dir, stderr_file, density):
                builds=int(m.group(4)), rate=float(m.group(5)))
     stages = {}
     for line in err.splitlines():
-        s = re.match(r"^([\w+]+)\s+([0-9.]+)\s+([0-9.]+)$", line.strip())
+        s = re.match(r"^([A-Za-z][\w+:() -]*?)\s+([0-9.]+)\s+([0-9.]+)$", line.strip())
         if s:
             stages[s.group(1)] = float(s.group(2))
     res["stages"] = stages
