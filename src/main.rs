@@ -2,10 +2,10 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use foamdem::dem::insertion::{region_volume, Template};
-use foamdem::dem::materials::MaterialTable;
 use foamdem::case::{CasePaths, Config, Insertion, RollingSpec};
 use foamdem::dem::contact::EpsdSpec;
+use foamdem::dem::insertion::{region_volume, Template};
+use foamdem::dem::materials::MaterialTable;
 use std::path::PathBuf;
 
 #[derive(Parser)]

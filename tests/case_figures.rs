@@ -41,7 +41,8 @@ fn run(cmd: &mut Command) -> String {
         .env("FOAMDEM_BIN", env!("CARGO_BIN_EXE_foamdem"))
         .output()
         .expect("cannot start");
-    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{cmd:?} failed:\n{text}");
     text
 }

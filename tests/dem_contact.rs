@@ -373,7 +373,8 @@ fn pair_constants_follow_the_mixing_rules() {
 /// contact uses R* = r: the wall's curvature is left out), and turns back along the radius.
 #[test]
 fn cylinder_wall_inside_rebounds_with_the_restitution() {
-    let (e_mod, nu, rho, r, v, e): (f64, f64, f64, f64, f64, f64) = (4.8e10, 0.2, 2800.0, 0.001, 0.5, 0.5);
+    let (e_mod, nu, rho, r, v, e): (f64, f64, f64, f64, f64, f64) =
+        (4.8e10, 0.2, 2800.0, 0.001, 0.5, 0.5);
     let m = rho * 4.0 / 3.0 * PI * r.powi(3);
     let y = effective_youngs(e_mod, nu, 7e10, 0.3);
     let dt = hertz_contact_time(m, r, y, v) / 2000.0;

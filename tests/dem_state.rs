@@ -41,12 +41,20 @@ fn bed_case(contact: &str, rolling: &str, count: usize, top: f64) -> String {
 /// exactly the two rolling-spring arrays.
 #[test]
 fn a_hooke_scene_without_rolling_allocates_no_rolling_coupling_or_wall_arrays() {
-    let sim = sim_from(&bed_case(r#"{ "model": "hooke", "kn": 1000 }"#, "", 300, 0.02));
+    let sim = sim_from(&bed_case(
+        r#"{ "model": "hooke", "kn": 1000 }"#,
+        "",
+        300,
+        0.02,
+    ));
     let mut expected: Vec<String> = CORE.iter().map(|s| s.to_string()).collect();
     expected.push("pair_shear".into());
     expected.push("wall_contact_shear".into());
     assert_eq!(sim.allocated_arrays(), expected);
-    assert!(sim.particles.props.is_empty(), "registered columns allocated");
+    assert!(
+        sim.particles.props.is_empty(),
+        "registered columns allocated"
+    );
     assert_eq!(sim.nbr.roll.capacity(), 0);
     assert_eq!(sim.wall_contacts.roll.capacity(), 0);
     assert!(sim.external.is_none());
@@ -55,7 +63,10 @@ fn a_hooke_scene_without_rolling_allocates_no_rolling_coupling_or_wall_arrays() 
         .filter(|&i| sim.particles.x[i][2] < sim.particles.radius[i] + sim.nbr.skin)
         .count();
     assert_eq!(sim.wall_contacts.len(), near_floor);
-    assert!(near_floor < sim.particles.len() / 2, "{near_floor} near the floor");
+    assert!(
+        near_floor < sim.particles.len() / 2,
+        "{near_floor} near the floor"
+    );
 
     let sim = sim_from(&bed_case(
         r#"{ "model": "hertzMindlin" }"#,
@@ -65,7 +76,13 @@ fn a_hooke_scene_without_rolling_allocates_no_rolling_coupling_or_wall_arrays() 
     ));
     let mut expected: Vec<String> = CORE.iter().map(|s| s.to_string()).collect();
     expected.extend(
-        ["pair_shear", "pair_roll", "wall_contact_shear", "wall_contact_roll"].map(String::from),
+        [
+            "pair_shear",
+            "pair_roll",
+            "wall_contact_shear",
+            "wall_contact_roll",
+        ]
+        .map(String::from),
     );
     assert_eq!(sim.allocated_arrays(), expected);
 }
@@ -165,7 +182,10 @@ fn springs_survive_a_reorder_and_a_forced_rebuild_by_key() {
     let pairs_of = |s: &foamdem::dem::sim::Simulation| {
         let mut m = HashMap::new();
         for (k, pr) in s.nbr.pairs.iter().enumerate() {
-            let (a, b) = (s.particles.id[pr[0] as usize], s.particles.id[pr[1] as usize]);
+            let (a, b) = (
+                s.particles.id[pr[0] as usize],
+                s.particles.id[pr[1] as usize],
+            );
             if s.nbr.shear[k] != V3::zeros() {
                 m.insert((a.min(b), a.max(b)), (s.nbr.shear[k], s.nbr.roll[k]));
             }
@@ -218,8 +238,14 @@ fn an_old_restart_format_is_refused_by_name() {
     )
     .unwrap();
     let mut sim = foamdem::dem::sim::Simulation::from_config_unstarted(&cfg).unwrap();
-    let err = format!("{:#}", foamdem::io::restart::read(&mut sim, &file).unwrap_err());
-    let head = format!("{:#}", foamdem::io::restart::check_header(&file).unwrap_err());
+    let err = format!(
+        "{:#}",
+        foamdem::io::restart::read(&mut sim, &file).unwrap_err()
+    );
+    let head = format!(
+        "{:#}",
+        foamdem::io::restart::check_header(&file).unwrap_err()
+    );
     std::fs::remove_dir_all(&dir).ok();
     eprintln!("{err}");
     for e in [&err, &head] {

@@ -235,8 +235,7 @@ fn restart_resumes_bit_identically() {
     assert_eq!(straight.step, resumed.step);
     assert!(state(&straight) == state(&resumed), "restarted run differs");
     assert!(
-        straight.nbr.roll == resumed.nbr.roll
-            && straight.wall_contacts == resumed.wall_contacts
+        straight.nbr.roll == resumed.nbr.roll && straight.wall_contacts == resumed.wall_contacts
     );
 }
 

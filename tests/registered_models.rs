@@ -38,10 +38,7 @@ fn check(kind: &str, key: &str, models: &[Registered], root: &Path, tests: &[(St
     for m in models {
         let src = std::fs::read_to_string(root.join(m.file))
             .unwrap_or_else(|e| panic!("{kind} {}: {}: {e}", m.name, m.file));
-        let doc: Vec<&str> = src
-            .lines()
-            .take_while(|l| l.starts_with("//!"))
-            .collect();
+        let doc: Vec<&str> = src.lines().take_while(|l| l.starts_with("//!")).collect();
         let equations = doc.iter().filter(|l| l.contains('=')).count();
         // a test case that selects the model by its input name
         let selector = format!("\"{key}\": \"{}\"", m.name);
@@ -57,8 +54,17 @@ fn check(kind: &str, key: &str, models: &[Registered], root: &Path, tests: &[(St
             doc.len(),
             named_by
         );
-        assert!(equations >= 1, "{kind} `{}`: no equation in the module doc of {}", m.name, m.file);
-        assert!(!named_by.is_empty(), "{kind} `{}`: no test selects it ({selector})", m.name);
+        assert!(
+            equations >= 1,
+            "{kind} `{}`: no equation in the module doc of {}",
+            m.name,
+            m.file
+        );
+        assert!(
+            !named_by.is_empty(),
+            "{kind} `{}`: no test selects it ({selector})",
+            m.name
+        );
     }
 }
 
@@ -73,6 +79,12 @@ fn every_registered_model_has_its_equations_and_a_test() {
         CONTACT_LAWS.iter().map(|m| m.name).collect::<Vec<_>>(),
         ["hertzMindlin", "hooke"]
     );
-    assert_eq!(ROLLING_LAWS.iter().map(|m| m.name).collect::<Vec<_>>(), ["cdt", "epsd"]);
-    assert_eq!(WALL_SHAPES.iter().map(|m| m.name).collect::<Vec<_>>(), ["plane", "cylinder"]);
+    assert_eq!(
+        ROLLING_LAWS.iter().map(|m| m.name).collect::<Vec<_>>(),
+        ["cdt", "epsd"]
+    );
+    assert_eq!(
+        WALL_SHAPES.iter().map(|m| m.name).collect::<Vec<_>>(),
+        ["plane", "cylinder"]
+    );
 }

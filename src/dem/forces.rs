@@ -201,7 +201,11 @@ pub(crate) fn all_forces<C: ContactLaw, R: RollingLaw>(
             let e = env.external.map(|id| view.get(id));
             (j, e, Some((view.get(d.beta), view.get(d.fluid_velocity))))
         }
-        None => (&mut no_impulse[..], env.external.map(|id| p.props.get(id)), None),
+        None => (
+            &mut no_impulse[..],
+            env.external.map(|id| p.props.get(id)),
+            None,
+        ),
     };
     let impulses = Shared::new(impulse);
     let ft = ForceTorque(p.f.as_mut_ptr(), p.t.as_mut_ptr(), n);

@@ -6,11 +6,11 @@
 use crate::dem::materials::MaterialTable;
 use crate::dem::particles::{Particles, V3};
 use crate::dem::rng::Rng;
-use crate::dem::walls::Wall;
 use crate::dem::spec::{Axis, Vec3};
+use crate::dem::walls::Wall;
+use anyhow::{bail, Result};
 use serde::Deserialize;
 use std::collections::BTreeMap;
-use anyhow::{bail, Result};
 use std::collections::HashMap;
 use std::f64::consts::PI;
 
@@ -123,7 +123,6 @@ pub enum Insertion {
         seed: u64,
     },
 }
-
 
 /// The largest insertion speed of the commands [m/s] (0 without any).
 pub fn max_speed(specs: &[Insertion]) -> f64 {
@@ -272,9 +271,9 @@ impl Template {
     }
 }
 
-pub fn sphere_volume(r: f64) -> f64 {
-    4.0 / 3.0 * PI * r * r * r
-}
+/// The sphere volume of `crate::formulas` (the same expression: insertion counts stay
+/// bit-identical).
+pub use crate::formulas::sphere_volume;
 
 /// Volume of a region.
 pub fn region_volume(r: &Region) -> f64 {

@@ -82,7 +82,6 @@ pub fn exponential_step(
     }
 }
 
-
 /// Per particle drag coefficient beta [kg/s] and fluid velocity, for drag integrated exactly
 /// in each half kick (fine particles whose relaxation time m/beta is short).
 pub type Drag<'a> = Option<(&'a [f64], &'a [V3])>;
@@ -192,10 +191,14 @@ pub fn kick_drift(
             for k in 0..x.len() {
                 let i = base + k;
                 let r0 = if have_x0 { &x0[i] } else { &zero };
-                let j = if jc.is_empty() { None } else { Some(&mut jc[k]) };
+                let j = if jc.is_empty() {
+                    None
+                } else {
+                    Some(&mut jc[k])
+                };
                 let d2 = verlet_one(
-                    &mut x[k], &mut v[k], &mut w[k], &f[k], &t[k], im[k], ii[k], h, drag, i, j,
-                    1, true, r0,
+                    &mut x[k], &mut v[k], &mut w[k], &f[k], &t[k], im[k], ii[k], h, drag, i, j, 1,
+                    true, r0,
                 );
                 far |= have_x0 && d2 > lim2;
             }

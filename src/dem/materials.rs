@@ -41,7 +41,6 @@ pub struct PairOverride {
     pub rolling_friction: Option<f64>,
 }
 
-
 /// Constants of one material pair.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PairMaterial {

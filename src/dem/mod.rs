@@ -14,17 +14,17 @@
 //! registered columns (`sim::ExternalForces`), the case schema builds a `sim::Setup`.
 
 pub mod contact;
+pub mod forces;
 pub mod insertion;
 pub mod integration;
 pub mod materials;
 pub mod neighbours;
 pub mod particles;
 pub mod rng;
-pub mod forces;
 pub mod sim;
 pub mod spec;
-pub mod step;
 pub mod state;
+pub mod step;
 pub mod team;
 pub mod timestep;
 pub mod walls;

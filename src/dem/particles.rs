@@ -174,8 +174,20 @@ mod tests {
     #[test]
     fn pack_unpack_moves_every_column() {
         let mut a = Particles::default();
-        a.push(V3::new(1.0, 2.0, 3.0), V3::new(-1.0, 0.5, 0.25), 1e-3, 2500.0, 1);
-        a.push(V3::new(4.0, 5.0, 6.0), V3::new(0.1, 0.2, 0.3), 2e-3, 1000.0, 0);
+        a.push(
+            V3::new(1.0, 2.0, 3.0),
+            V3::new(-1.0, 0.5, 0.25),
+            1e-3,
+            2500.0,
+            1,
+        );
+        a.push(
+            V3::new(4.0, 5.0, 6.0),
+            V3::new(0.1, 0.2, 0.3),
+            2e-3,
+            1000.0,
+            0,
+        );
         a.w[1] = V3::new(7.0, 8.0, 9.0);
         let cell = a.props.register("cell", u32::MAX, true, 2).unwrap();
         let flag = a.props.register("flag", false, false, 2).unwrap();
@@ -191,8 +203,14 @@ mod tests {
         a.pack(1, &mut bytes);
         assert_eq!(b.unpack_push(&bytes), bytes.len());
         assert_eq!(b.len(), 1);
-        assert_eq!((b.id[0], b.x[0], b.v[0], b.w[0]), (a.id[1], a.x[1], a.v[1], a.w[1]));
-        assert_eq!((b.radius[0], b.mass[0], b.material[0]), (a.radius[1], a.mass[1], 0));
+        assert_eq!(
+            (b.id[0], b.x[0], b.v[0], b.w[0]),
+            (a.id[1], a.x[1], a.v[1], a.w[1])
+        );
+        assert_eq!(
+            (b.radius[0], b.mass[0], b.material[0]),
+            (a.radius[1], a.mass[1], 0)
+        );
         assert_eq!(b.props.get(cell), &[42]);
         assert_eq!(b.props.get(flag), &[true]);
         assert_eq!(b.props.get(beta), &[0.125]);

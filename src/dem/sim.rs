@@ -236,7 +236,13 @@ impl Simulation {
             .iter()
             .map(|c| c.name.to_string())
             .collect();
-        names.extend(self.particles.props.columns().iter().map(|c| c.name.clone()));
+        names.extend(
+            self.particles
+                .props
+                .columns()
+                .iter()
+                .map(|c| c.name.clone()),
+        );
         names.push("pair_shear".into());
         if self.nbr.roll_on || self.nbr.roll.capacity() > 0 {
             names.push("pair_roll".into());

@@ -42,9 +42,16 @@ impl Kind {
 
     /// The kind of a restart file's tag (the inverse of `tag`).
     pub fn from_tag(t: u64) -> Option<Kind> {
-        [Kind::F64, Kind::V3, Kind::U64, Kind::U32, Kind::U16, Kind::Flag]
-            .into_iter()
-            .find(|k| k.tag() == t)
+        [
+            Kind::F64,
+            Kind::V3,
+            Kind::U64,
+            Kind::U32,
+            Kind::U16,
+            Kind::Flag,
+        ]
+        .into_iter()
+        .find(|k| k.tag() == t)
     }
 
     /// A stable number for restart files.
@@ -406,8 +413,7 @@ impl Registry {
 
     /// The values of a column, mutable (a slice: the particle count is the registry's).
     pub fn get_mut<T: Value>(&mut self, p: Prop<T>) -> &mut [T] {
-        T::values_mut(&mut self.cols[p.index].data)
-            .expect("a Prop's kind is fixed at registration")
+        T::values_mut(&mut self.cols[p.index].data).expect("a Prop's kind is fixed at registration")
     }
 
     /// One column mutable and a read view of all the others, at once.

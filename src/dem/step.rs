@@ -40,9 +40,7 @@ impl Simulation {
         self.rebuild()?;
         self.timers.add(NEIGHBOURS, t0.elapsed());
         let (c, r) = (self.contact, self.rolling);
-        with_models!(c, r, |c, r| {
-            _ = self.forces(c, r, After::Nothing)
-        });
+        let _moved = with_models!(c, r, |c, r| self.forces(c, r, After::Nothing));
         Ok(())
     }
 

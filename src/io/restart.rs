@@ -112,7 +112,10 @@ impl R<'_> {
         let name = self.str()?;
         let tag = self.u64()?;
         let Some(kind) = Kind::from_tag(tag) else {
-            bail!("{}: corrupt restart file: column `{name}` of unknown kind {tag}", self.file);
+            bail!(
+                "{}: corrupt restart file: column `{name}` of unknown kind {tag}",
+                self.file
+            );
         };
         let n = self.len()?;
         let bytes = self.take(n * packed_size(kind))?;
@@ -163,7 +166,12 @@ pub fn write(sim: &Simulation, path: &Path) -> Result<()> {
     let wc = &sim.wall_contacts;
     w.u64(wc.roll_on as u64);
     w.u32s(&wc.first);
-    w.u32s(&wc.element.iter().flat_map(|e| [e.wall, e.element]).collect::<Vec<_>>());
+    w.u32s(
+        &wc.element
+            .iter()
+            .flat_map(|e| [e.wall, e.element])
+            .collect::<Vec<_>>(),
+    );
     w.v3s(&wc.shear);
     w.v3s(&wc.roll);
     // walls (moving walls have moved)
@@ -258,7 +266,9 @@ pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
             );
         }
         if len != n {
-            bail!("{file}: corrupt restart file: column `{name}` has {len} entries for {n} particles");
+            bail!(
+                "{file}: corrupt restart file: column `{name}` has {len} entries for {n} particles"
+            );
         }
         c.col.clear();
         let s = packed_size(kind);
@@ -286,11 +296,17 @@ pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
             bail!("{file}: corrupt restart file: column `{name}` has {len} defaults");
         }
         let Some(mut data) = Storage::empty(kind, bytes) else {
-            bail!("{file}: registered column `{name}` of kind {}: not a registrable kind", kind.name());
+            bail!(
+                "{file}: registered column `{name}` of kind {}: not a registrable kind",
+                kind.name()
+            );
         };
         let (name2, kind2, len, bytes) = r.column()?;
         if name2 != name || kind2 != kind || len != n {
-            bail!("{file}: corrupt restart file: column `{name}` ({} entries for {n} particles)", len);
+            bail!(
+                "{file}: corrupt restart file: column `{name}` ({} entries for {n} particles)",
+                len
+            );
         }
         let s = packed_size(kind);
         let mut col = data.column_mut();
@@ -370,7 +386,10 @@ pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
         }
         let v = r.f64s()?;
         if !wall.shape.get_mut().set_state(&v) {
-            bail!("{file}: corrupt restart file: {} numbers for wall {k} ({kind})", v.len());
+            bail!(
+                "{file}: corrupt restart file: {} numbers for wall {k} ({kind})",
+                v.len()
+            );
         }
     }
     let nins = r.u64()? as usize;

@@ -44,7 +44,10 @@ impl WallShapeSpec for PlaneSpec {
         let n = self.normal;
         let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
         if !(len > 0.0) || !len.is_finite() {
-            bail!("at `{path}.normal`: {:?}: expected a non-zero vector", self.normal);
+            bail!(
+                "at `{path}.normal`: {:?}: expected a non-zero vector",
+                self.normal
+            );
         }
         Ok(())
     }

@@ -133,4 +133,3 @@ impl RollingLaw for NoRolling {
 pub fn rolling_velocity(c: &ContactInput) -> V3 {
     c.w_rel - c.n * c.w_rel.dot(&c.n)
 }
-
