@@ -20,6 +20,7 @@ use crate::case::{CasePaths, Config, CouplingSpec};
 use crate::coupling::averaging::{self, AveragingInputs, CellExchange};
 use crate::coupling::dem_api;
 use crate::coupling::face_alpha_sampler::FaceAlphaSampler;
+use crate::coupling::forces::implicit_drag::needs_implicit_drag;
 use crate::coupling::forces::{
     CellValue, FluidCells, FluidVelocity, ForceSet, ModelType, ParticleForces, ParticleInputs,
     OUTSIDE,
@@ -331,7 +332,9 @@ impl<'a> Coupling<'a> {
                 &self.pforces.beta,
                 self.spec.coupling_time,
             );
-            let fast: Vec<bool> = (0..mean.len()).map(|p| mass[p] < beta[p] * t).collect();
+            let fast: Vec<bool> = (0..mean.len())
+                .map(|p| needs_implicit_drag(mass[p], beta[p], t))
+                .collect();
             averaging::use_mean_drag(
                 &self.voidage.weights(),
                 &mean,
