@@ -335,16 +335,19 @@ impl<'a> Coupling<'a> {
             let fast: Vec<bool> = (0..mean.len())
                 .map(|p| needs_implicit_drag(mass[p], beta[p], t))
                 .collect();
-            averaging::use_mean_drag(
-                &self.voidage.weights(),
-                &mean,
-                &self.pforces.drag,
-                &fast,
-                &self.pforces.exchanged,
-                &self.u,
-                &self.volumes,
-                &mut self.exch,
-            )?;
+            // with no fast particle every cell keeps what `average` set: skip the pass
+            if fast.contains(&true) {
+                averaging::use_mean_drag(
+                    &self.voidage.weights(),
+                    &mean,
+                    &self.pforces.drag,
+                    &fast,
+                    &self.pforces.exchanged,
+                    &self.u,
+                    &self.volumes,
+                    &mut self.exch,
+                )?;
+            }
         }
         let (alpha, e, s) = (self.voidage.alpha(), &self.exch, &mut self.sent);
         for c in 0..s.alpha.len() {
