@@ -14,4 +14,5 @@ pub mod dem;
 pub mod formulas;
 pub mod io;
 pub mod run;
+pub mod signals;
 pub mod timers;
