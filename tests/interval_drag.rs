@@ -55,6 +55,7 @@ fn fluid_gets_minus_the_particles_drag_impulse_over_the_interval() {
             beta: b,
             fluid_velocity: u,
             impulse: j,
+            impulse_rate: 0.0,
         }),
     });
     let instant = (uf - v0) * beta;

@@ -6,7 +6,7 @@
 //! May import `dem`; the rest of `coupling` reaches the DEM only through here.
 
 use crate::coupling::forces::{ParticleForces, OUTSIDE};
-use crate::dem::integration::ImplicitDrag;
+use crate::dem::integration::{sums_impulse, ImplicitDrag};
 use crate::dem::particles::V3;
 use crate::dem::sim::{ExternalForces, Simulation};
 use crate::dem::state::Prop;
@@ -55,8 +55,13 @@ pub fn view(sim: &Simulation) -> ParticleView<'_> {
 
 /// Registers the coupling's per-particle properties and hands the DEM the external force and
 /// the implicit drag (with the drag-impulse sums that give the fluid the interval's mean drag).
-/// `slip_history`: whether a model needs the previous slip (virtual mass).
-pub fn register(sim: &mut Simulation, slip_history: bool) -> Result<CouplingProps> {
+/// `slip_history`: whether a model needs the previous slip (virtual mass); `coupling_time`: the
+/// interval T, as the particles relaxing within it (m/beta < T) are those given the mean drag.
+pub fn register(
+    sim: &mut Simulation,
+    slip_history: bool,
+    coupling_time: f64,
+) -> Result<CouplingProps> {
     let n = sim.particles.len();
     let props = &mut sim.particles.props;
     let impulse = props.register("_drag_impulse", V3::zeros(), false, n)?;
@@ -79,6 +84,7 @@ pub fn register(sim: &mut Simulation, slip_history: bool) -> Result<CouplingProp
             beta: p.beta,
             fluid_velocity: p.fluid_velocity,
             impulse,
+            impulse_rate: 1.0 / coupling_time,
         }),
     });
     Ok(p)
@@ -147,11 +153,30 @@ pub fn fluid_forces<'a>(sim: &'a Simulation, props: &CouplingProps) -> &'a [V3] 
     sim.particles.props.get(props.fluid_force)
 }
 
-/// The mean drag force of every particle over the interval just advanced [N] (its drag impulse
-/// over the interval's length), or None before the first interval or without implicit drag.
-pub fn take_mean_drag(sim: &mut Simulation) -> Option<Vec<V3>> {
+/// The interval's mean drag of the particles that relax within it.
+pub struct MeanDrag {
+    /// Mean drag force over the interval [N]: drag impulse / interval (zero where not `fast`).
+    pub force: Vec<V3>,
+    /// Whether the particle relaxes within the interval (beta/m > 1/T, with the beta that held
+    /// over it): only these had their impulse summed.
+    pub fast: Vec<bool>,
+}
+
+/// The mean drag over the interval just advanced, or None before the first interval or
+/// without implicit drag. Call it before the next forces are written (the fast test needs the
+/// beta of the interval).
+pub fn take_mean_drag(sim: &mut Simulation) -> Option<MeanDrag> {
+    let d = sim.external?.implicit_drag?;
     let (impulse, span) = sim.take_drag_impulse().filter(|d| d.1 > 0.0)?;
-    Some(impulse.iter().map(|j| j / span).collect())
+    let p = &sim.particles;
+    let beta = p.props.get(d.beta);
+    let fast = (0..p.len())
+        .map(|i| sums_impulse(beta[i], p.inv_mass[i], d.impulse_rate))
+        .collect();
+    Some(MeanDrag {
+        force: impulse.iter().map(|j| j / span).collect(),
+        fast,
+    })
 }
 
 /// Advances the DEM over one coupling interval, fluid forces held.

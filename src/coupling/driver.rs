@@ -20,7 +20,6 @@ use crate::case::{CasePaths, Config, CouplingSpec};
 use crate::coupling::averaging::{self, AveragingInputs, CellExchange};
 use crate::coupling::dem_api;
 use crate::coupling::face_alpha_sampler::FaceAlphaSampler;
-use crate::coupling::forces::implicit_drag::needs_implicit_drag;
 use crate::coupling::forces::{
     CellValue, FluidCells, FluidVelocity, ForceSet, ModelType, ParticleForces, ParticleInputs,
     OUTSIDE,
@@ -125,6 +124,8 @@ struct Coupling<'a> {
     smoother: Option<Smoother>,
     /// The drag's fluid velocity from the cell's face fluxes (dragVelocityFromFaces), if on.
     face_alpha: Option<FaceAlphaSampler>,
+    /// The mean drag of the interval just advanced, taken before the next forces replace beta.
+    mean_drag: Option<dem_api::MeanDrag>,
 }
 
 impl<'a> Coupling<'a> {
@@ -166,7 +167,7 @@ impl<'a> Coupling<'a> {
             "constant/couplingProperties sets dragVelocityFromFaces on, but {file} has \
              `coupling.forces.fluidVelocity` \"cell\": expected \"interpolated\""
         );
-        let props = dem_api::register(sim, forces.needs_slip_history())?;
+        let props = dem_api::register(sim, forces.needs_slip_history(), spec.coupling_time)?;
         Ok(Coupling {
             spec,
             rho: hs.rho,
@@ -190,6 +191,7 @@ impl<'a> Coupling<'a> {
             outside_reported: 0,
             smoother,
             face_alpha,
+            mean_drag: None,
         })
     }
 
@@ -324,30 +326,20 @@ impl<'a> Coupling<'a> {
             &self.volumes,
             &mut self.exch,
         )?;
-        // the drag the particles really took over the interval just advanced, as its mean
-        if let Some(mean) = dem_api::take_mean_drag(sim) {
-            // the particles whose slip relaxes within the interval (m / beta < T)
-            let (mass, beta, t) = (
-                dem_api::view(sim).mass,
-                &self.pforces.beta,
-                self.spec.coupling_time,
-            );
-            let fast: Vec<bool> = (0..mean.len())
-                .map(|p| needs_implicit_drag(mass[p], beta[p], t))
-                .collect();
-            // with no fast particle every cell keeps what `average` set: skip the pass
-            if fast.contains(&true) {
-                averaging::use_mean_drag(
-                    &self.voidage.weights(),
-                    &mean,
-                    &self.pforces.drag,
-                    &fast,
-                    &self.pforces.exchanged,
-                    &self.u,
-                    &self.volumes,
-                    &mut self.exch,
-                )?;
-            }
+        // the drag the particles really took over the interval just advanced, as its mean, for
+        // the particles whose slip relaxes within the interval; with none, every cell keeps
+        // what `average` set
+        if let Some(md) = self.mean_drag.take().filter(|m| m.fast.contains(&true)) {
+            averaging::use_mean_drag(
+                &self.voidage.weights(),
+                &md.force,
+                &self.pforces.drag,
+                &md.fast,
+                &self.pforces.exchanged,
+                &self.u,
+                &self.volumes,
+                &mut self.exch,
+            )?;
         }
         let (alpha, e, s) = (self.voidage.alpha(), &self.exch, &mut self.sent);
         for c in 0..s.alpha.len() {
@@ -381,6 +373,7 @@ impl<'a> Coupling<'a> {
     /// returns the steps taken.
     fn advance(&mut self, sim: &mut Simulation) -> Result<u64> {
         dem_api::advance(sim, self.dem_steps)?;
+        self.mean_drag = dem_api::take_mean_drag(sim);
         Ok(self.dem_steps)
     }
 }

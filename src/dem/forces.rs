@@ -199,7 +199,11 @@ pub(crate) fn all_forces<C: ContactLaw, R: RollingLaw>(
         Some(d) => {
             let (j, view) = p.props.split_mut(d.impulse);
             let e = env.external.map(|id| view.get(id));
-            (j, e, Some((view.get(d.beta), view.get(d.fluid_velocity))))
+            (
+                j,
+                e,
+                Some((view.get(d.beta), view.get(d.fluid_velocity), d.impulse_rate)),
+            )
         }
         None => (
             &mut no_impulse[..],

@@ -83,8 +83,15 @@ pub fn exponential_step(
 }
 
 /// Per particle drag coefficient beta [kg/s] and fluid velocity, for drag integrated exactly
-/// in each half kick (fine particles whose relaxation time m/beta is short).
-pub type Drag<'a> = Option<(&'a [f64], &'a [V3])>;
+/// in each half kick (fine particles whose relaxation time m/beta is short), and the drag rate
+/// above which the impulse is summed (see [`ImplicitDrag::impulse_rate`]).
+pub type Drag<'a> = Option<(&'a [f64], &'a [V3], f64)>;
+
+/// Whether a particle's drag impulse is summed: its drag rate beta/m [1/s] above `rate`.
+#[inline(always)]
+pub fn sums_impulse(beta: f64, inv_mass: f64, rate: f64) -> bool {
+    beta > 0.0 && beta * inv_mass > rate
+}
 
 /// Translational half kick: v += h F/m, or with drag beta (u_f - v) on top of F, the exact
 /// solution of m dv/dt = F + beta (u_f - v) over h (stable for any h), its drag impulse added
@@ -92,11 +99,14 @@ pub type Drag<'a> = Option<(&'a [f64], &'a [V3])>;
 #[inline(always)]
 pub fn kick(v: &mut V3, f: &V3, im: f64, h: f64, drag: Drag, i: usize, impulse: Option<&mut V3>) {
     match drag {
-        Some((beta, uf)) if beta[i] > 0.0 => {
+        Some((beta, uf, rate)) if beta[i] > 0.0 => {
             let s = exponential_step(*v, uf[i], beta[i], 1.0 / im, *f, h);
             *v = s.velocity;
+            // the impulse (and its phi2) only where the provider will use it
             if let Some(j) = impulse {
-                *j += s.drag_impulse;
+                if sums_impulse(beta[i], im, rate) {
+                    *j += s.drag_impulse;
+                }
             }
         }
         _ => *v += f * (h * im),
@@ -138,7 +148,7 @@ pub fn verlet_one(
 
 /// The registered columns of implicit drag: coefficient, fluid velocity and the drag impulse
 /// summed over the half kicks since the provider last took it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ImplicitDrag {
     /// Drag coefficient beta [kg/s] (drag = beta (u_f - v)).
     pub beta: Prop<f64>,
@@ -146,6 +156,10 @@ pub struct ImplicitDrag {
     pub fluid_velocity: Prop<V3>,
     /// Drag impulse since the last take [N s].
     pub impulse: Prop<V3>,
+    /// The impulse is summed only for particles whose drag rate beta/m exceeds this [1/s]
+    /// (0: all). A provider that uses the interval's mean drag only for particles relaxing
+    /// within its interval T sets 1/T: the other particles then skip the bookkeeping.
+    pub impulse_rate: f64,
 }
 
 /// The opening half kick and drift of a step (the first of a call to `advance`); returns
@@ -163,7 +177,10 @@ pub fn kick_drift(
     let (impulse, drag): (&mut [V3], Drag) = match drag_ids {
         Some(d) => {
             let (j, view) = p.props.split_mut(d.impulse);
-            (j, Some((view.get(d.beta), view.get(d.fluid_velocity))))
+            (
+                j,
+                Some((view.get(d.beta), view.get(d.fluid_velocity), d.impulse_rate)),
+            )
         }
         None => (&mut no_impulse[..], None),
     };

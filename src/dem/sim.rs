@@ -33,7 +33,7 @@ pub(crate) use with_models;
 
 /// Forces from an external provider (the fluid in coupled runs), as registered per-particle
 /// columns the provider writes between calls of `advance` and the DEM reads every step.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ExternalForces {
     /// Added to every particle's force each step [N].
     pub force: Prop<V3>,
