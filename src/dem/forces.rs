@@ -402,23 +402,29 @@ pub(crate) fn all_forces<C: ContactLaw, R: RollingLaw>(
         for c in share_equal(me, nt, n_chunks) {
             let mut chunk = chunks[c].lock().unwrap_or_else(|e| e.into_inner());
             let (start, base, sh, rl) = &mut *chunk;
-            for i in *start..(*start + CHUNK).min(n) {
-                let (a, b) = if have_wc {
-                    (wfirst[i] as usize - *base, wfirst[i + 1] as usize - *base)
-                } else {
-                    (0, 0)
-                };
+            let end = (*start + CHUNK).min(n);
+            if !have_wc {
+                for i in *start..end {
+                    body_and_walls(&kin, i, &[], &mut [], &mut [], &mut load);
+                }
+                continue;
+            }
+            // the chunk's offsets and elements cut once; most particles touch no wall, and
+            // skip the per-particle slicing (a scene's bulk: 5% of the chute's instructions)
+            let offsets = &wfirst[*start..=end];
+            let elements = &welement[*base..*base + sh.len()];
+            for (k, i) in (*start..end).enumerate() {
+                let (a, b) = (offsets[k] as usize - *base, offsets[k + 1] as usize - *base);
+                if a == b {
+                    body_and_walls(&kin, i, &[], &mut [], &mut [], &mut load);
+                    continue;
+                }
                 let rl_i: &mut [V3] = if rl.is_empty() {
                     &mut []
                 } else {
                     &mut rl[a..b]
                 };
-                let el = if have_wc {
-                    &welement[a + *base..b + *base]
-                } else {
-                    &[]
-                };
-                body_and_walls(&kin, i, el, &mut sh[a..b], rl_i, &mut load);
+                body_and_walls(&kin, i, &elements[a..b], &mut sh[a..b], rl_i, &mut load);
             }
         }
         barrier.wait();
