@@ -33,7 +33,7 @@ pub fn prepare(paths: &CasePaths, cfg: &Config) -> Result<Simulation> {
         Some(f) => {
             let mut sim = limits_sim;
             let path = paths.case_dir.join(f);
-            restart::read(&mut sim, &path).context(file)?;
+            restart::read_accepting(&mut sim, &path, &cfg.restart.accept_changes).context(file)?;
             eprintln!(
                 "resumed from {} at step {} (t = {:.6e} s)",
                 path.display(),

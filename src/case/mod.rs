@@ -135,6 +135,10 @@ pub struct RestartSpec {
     /// Resume from this restart file (relative to the case folder).
     #[serde(default)]
     pub from: Option<String>,
+    /// Identity fields that may differ from the run that wrote `from` (a field or a prefix,
+    /// e.g. `material_pairs`); see `io::restart` for the rule.
+    #[serde(default)]
+    pub accept_changes: Vec<String>,
 }
 
 /// Where a case lives: the case folder (for relative outputs) and the JSON file.

@@ -3,6 +3,7 @@
 //!
 //! May import: `dem` (the state it writes and reads back: particles' columns, walls, lists).
 
+pub mod atomic;
 pub mod progress;
 pub mod restart;
 pub mod stl;

@@ -1,9 +1,30 @@
 //! Restart files: the whole state of a DEM run (particles in their current order, every
 //! column of the state registry by name and kind, pair and wall-contact springs, the
 //! neighbour list as built, walls, insertion generators, step and time), so a resumed run is
-//! bit-identical to one that never stopped. Little-endian binary, a magic word and a version
-//! first. Version 3: columns by name and kind (the core ones from `Particles::core_columns`,
-//! then the registered ones), the wall-contact list keyed by (particle, wall element).
+//! bit-identical to one that never stopped.
+//!
+//! Format 4, little-endian:
+//! - header: the magic word (16 bytes), the format number (u64), the number of sections (u64);
+//! - sections, in the order of [`SECTIONS`]: a 16-byte name, the payload's length (u64), the
+//!   payload, a CRC-32 of name, length and payload (u32);
+//! - trailer: `FOAMDEM-END`, the file's length (u64), a CRC-32 of everything before it (u32).
+//!
+//! A damaged file (a flipped bit, a truncation, bytes appended, sections swapped) is refused
+//! before anything is read into the run, naming the file and the section. Every length and
+//! index in a payload is checked against the run before use, so no file makes foamdem panic.
+//!
+//! The case's identity (see [`identity`]: dt, gravity, domain, skin, contact and rolling laws,
+//! materials and their pair constants, templates, walls, insertion commands) is stored in the
+//! file and compared on resume; every field that differs is listed with both values. The
+//! rule for what may change between the run that wrote a file and the one that resumes it:
+//! end time, output, restart and progress settings, threads, the time-step checks
+//! (`max_impact_speed`, `accept_large_dt`) and the coupling section are not part of the
+//! identity and change freely; any other field may change only when the case lists it (or a
+//! prefix of it) in `restart.accept_changes`, except the structural ones (`dt`, the list of
+//! materials, templates, walls and insertion commands), which never may: the state refers to
+//! them by index and step number.
+//!
+//! Format 3 (no checksums, no identity) and older are refused with the format numbers.
 
 use crate::dem::particles::V3;
 use crate::dem::sim::Simulation;
@@ -13,7 +34,30 @@ use anyhow::{bail, Context, Result};
 use std::path::Path;
 
 const MAGIC: &[u8; 16] = b"FOAMDEM-RESTART\0";
-const VERSION: u32 = 3;
+const END: &[u8; 16] = b"FOAMDEM-END\0\0\0\0\0";
+const VERSION: u32 = 4;
+
+/// The sections of a restart file, in file order.
+pub const SECTIONS: [&str; 7] = [
+    "identity",
+    "clock",
+    "particles",
+    "neighbours",
+    "wall contacts",
+    "walls",
+    "insertion",
+];
+
+/// Identity fields a case can never accept a change of (`restart.accept_changes`): the
+/// state refers to them by index or by step.
+const STRUCTURAL: [&str; 5] = ["dt", "materials", "templates", "walls", "insertion"];
+
+/// Bytes of the header (magic, version, section count).
+const HEADER: usize = 32;
+/// Bytes around a section's payload (name, length, checksum).
+const FRAME: usize = 16 + 8 + 4;
+/// Bytes of the trailer (end marker, length, checksum).
+const TRAILER: usize = 16 + 8 + 4;
 
 #[derive(Default)]
 struct W(Vec<u8>);
@@ -52,42 +96,62 @@ impl W {
     }
 }
 
+/// A section's 16-byte name.
+fn tag(name: &str) -> [u8; 16] {
+    let mut t = [0u8; 16];
+    t[..name.len()].copy_from_slice(name.as_bytes());
+    t
+}
+
+/// Reads one section's payload; every error names the file and the section.
 struct R<'a> {
     b: &'a [u8],
     at: usize,
-    file: String,
+    file: &'a str,
+    section: &'static str,
 }
 
-impl R<'_> {
-    fn take(&mut self, n: usize) -> Result<&[u8]> {
-        if self.at + n > self.b.len() {
-            bail!(
-                "{}: restart file truncated at byte {}: expected {} more bytes",
-                self.file,
-                self.at,
-                n
-            );
+impl<'a> R<'a> {
+    fn new(b: &'a [u8], file: &'a str, section: &'static str) -> R<'a> {
+        R {
+            b,
+            at: 0,
+            file,
+            section,
         }
-        let s = &self.b[self.at..self.at + n];
-        self.at += n;
-        Ok(s)
+    }
+    /// "file: section `name`: " for messages.
+    fn at(&self) -> String {
+        format!("{}: section `{}`", self.file, self.section)
+    }
+    fn take(&mut self, n: usize) -> Result<&'a [u8]> {
+        match self.at.checked_add(n) {
+            Some(end) if end <= self.b.len() => {
+                let s = &self.b[self.at..end];
+                self.at = end;
+                Ok(s)
+            }
+            _ => bail!(
+                "{}: corrupt: {n} bytes wanted at byte {} of {}",
+                self.at(),
+                self.at,
+                self.b.len()
+            ),
+        }
     }
     fn u64(&mut self) -> Result<u64> {
-        Ok(u64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+        Ok(u64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
     }
     fn f64(&mut self) -> Result<f64> {
-        Ok(f64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+        Ok(f64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
     }
+    /// A list length, at most the bytes left (each entry takes at least one byte).
     fn len(&mut self) -> Result<usize> {
-        let n = self.u64()? as usize;
-        if n > self.b.len() {
-            bail!(
-                "{}: corrupt restart file: list length {n} at byte {}",
-                self.file,
-                self.at
-            );
+        let n = self.u64()?;
+        if n > (self.b.len() - self.at) as u64 {
+            bail!("{}: corrupt: list length {n} at byte {}", self.at(), self.at);
         }
-        Ok(n)
+        Ok(n as usize)
     }
     fn f64s(&mut self) -> Result<Vec<f64>> {
         let n = self.len()?;
@@ -101,36 +165,203 @@ impl R<'_> {
     }
     fn u32s(&mut self) -> Result<Vec<u32>> {
         let n = self.len()?;
-        (0..n).map(|_| Ok(self.u64()? as u32)).collect()
+        (0..n)
+            .map(|_| {
+                let v = self.u64()?;
+                u32::try_from(v).map_err(|_| {
+                    anyhow::anyhow!("{}: corrupt: index {v} beyond 32 bits", self.at())
+                })
+            })
+            .collect()
+    }
+    /// Pairs of u32 (a list of even length).
+    fn u32_pairs(&mut self) -> Result<Vec<[u32; 2]>> {
+        let v = self.u32s()?;
+        if v.len() % 2 != 0 {
+            bail!("{}: corrupt: a list of pairs of odd length {}", self.at(), v.len());
+        }
+        Ok(v.chunks(2).map(|c| [c[0], c[1]]).collect())
     }
     fn str(&mut self) -> Result<String> {
         let n = self.len()?;
         Ok(String::from_utf8_lossy(self.take(n)?).into_owned())
     }
     /// A column's name, kind and packed entries.
-    fn column(&mut self) -> Result<(String, Kind, usize, &[u8])> {
+    fn column(&mut self) -> Result<(String, Kind, usize, &'a [u8])> {
         let name = self.str()?;
         let tag = self.u64()?;
         let Some(kind) = Kind::from_tag(tag) else {
-            bail!(
-                "{}: corrupt restart file: column `{name}` of unknown kind {tag}",
-                self.file
-            );
+            bail!("{}: corrupt: column `{name}` of unknown kind {tag}", self.at());
         };
         let n = self.len()?;
         let bytes = self.take(n * packed_size(kind))?;
         Ok((name, kind, n, bytes))
     }
+    /// Checks that the payload was read to its end.
+    fn finish(&self) -> Result<()> {
+        if self.at != self.b.len() {
+            bail!(
+                "{}: corrupt: {} bytes left over after byte {}",
+                self.at(),
+                self.b.len() - self.at,
+                self.at
+            );
+        }
+        Ok(())
+    }
 }
 
-/// Writes the state of `sim` to `path` (through a temporary file, so no half-written restart).
-pub fn write(sim: &Simulation, path: &Path) -> Result<()> {
+fn v3(v: &V3) -> String {
+    format!("[{:?}, {:?}, {:?}]", v[0], v[1], v[2])
+}
+
+/// The case's identity: what the state of a run depends on, as (field, value) pairs with
+/// values printed exactly (shortest round-trip form of every number). Field names follow the
+/// input where they can (`dt`, `walls[2]`, `insertion[0]`); `material_pairs.a/b` are the
+/// pair constants of materials a and b after mixing and `pair_overrides`.
+pub fn identity(sim: &Simulation) -> Vec<(String, String)> {
+    let mut id: Vec<(String, String)> = Vec::new();
+    let mut put = |k: String, v: String| id.push((k, v));
+    let mats = &sim.materials;
+    let mat = |m: u16| {
+        mats.names
+            .get(m as usize)
+            .cloned()
+            .unwrap_or_else(|| format!("#{m}"))
+    };
+    put("dt".into(), format!("{:?}", sim.dt));
+    put("gravity".into(), v3(&sim.gravity));
+    put("domain.min".into(), v3(&sim.domain.min));
+    put("domain.max".into(), v3(&sim.domain.max));
+    put("domain.periodic".into(), format!("{:?}", sim.domain.periodic));
+    put("neighbours.skin".into(), format!("{:?} m", sim.nbr.skin));
+    put("contact".into(), format!("{:?}", sim.contact));
+    put("rolling".into(), format!("{:?}", sim.rolling));
+    put("materials".into(), mats.names.join(", "));
+    for (i, a) in mats.names.iter().enumerate() {
+        put(
+            format!("materials.{a}.density"),
+            format!("{:?}", mats.density[i]),
+        );
+        for (j, b) in mats.names.iter().enumerate().skip(i) {
+            put(
+                format!("material_pairs.{a}/{b}"),
+                format!("{:?}", mats.pair(i, j)),
+            );
+        }
+    }
+    put(
+        "templates".into(),
+        sim.templates
+            .iter()
+            .map(|t| t.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
+    );
+    for t in &sim.templates {
+        put(
+            format!("templates.{}", t.name),
+            format!(
+                "material {}, density {:?}, size {:?}",
+                mat(t.material),
+                t.density,
+                t.size
+            ),
+        );
+    }
+    put(
+        "walls".into(),
+        sim.walls
+            .iter()
+            .map(|w| format!("{} `{}`", w.shape.name(), w.name))
+            .collect::<Vec<_>>()
+            .join(", "),
+    );
+    for (k, w) in sim.walls.iter().enumerate() {
+        put(
+            format!("walls[{k}]"),
+            format!(
+                "material {}, velocity {}, angular velocity {}",
+                mat(w.material),
+                v3(&w.velocity),
+                v3(&w.omega)
+            ),
+        );
+        // a translating wall's geometry is part of the state (it has moved); a fixed one's
+        // belongs to the case
+        if w.velocity == V3::zeros() {
+            put(
+                format!("walls[{k}].geometry"),
+                format!("{:?}", w.shape.get().state()),
+            );
+        }
+    }
+    put("insertion".into(), format!("{} commands", sim.inserters.len()));
+    for (k, ins) in sim.inserters.iter().enumerate() {
+        put(format!("insertion[{k}]"), format!("{:?}", ins.spec));
+    }
+    id
+}
+
+/// Whether `key` is covered by an entry of `restart.accept_changes`: the entry itself, or a
+/// prefix of it followed by `.` or `[`.
+fn covered(key: &str, accept: &[String]) -> bool {
+    accept.iter().any(|a| {
+        key == a
+            || (key.starts_with(a.as_str())
+                && matches!(key.as_bytes().get(a.len()), Some(b'.') | Some(b'[')))
+    })
+}
+
+/// The fields where a restart file's identity (`file`) and the case's (`case`) differ, as
+/// lines "field: restart file X, case Y": those refused, and those `accept` covers.
+pub fn differences(
+    file: &[(String, String)],
+    case: &[(String, String)],
+    accept: &[String],
+) -> (Vec<String>, Vec<String>) {
+    let (mut refused, mut accepted) = (Vec::new(), Vec::new());
+    let find = |id: &[(String, String)], k: &str| {
+        id.iter().find(|(key, _)| key == k).map(|(_, v)| v.clone())
+    };
+    let mut keys: Vec<&String> = file.iter().map(|(k, _)| k).collect();
+    keys.extend(case.iter().map(|(k, _)| k).filter(|k| find(file, k).is_none()));
+    for k in keys {
+        let (a, b) = (find(file, k), find(case, k));
+        if a == b {
+            continue;
+        }
+        let show = |v: Option<String>| v.unwrap_or_else(|| "(absent)".into());
+        let line = format!("{k}: restart file {}, case {}", show(a), show(b));
+        if covered(k, accept) && !STRUCTURAL.contains(&k.as_str()) {
+            accepted.push(line);
+        } else {
+            refused.push(line);
+        }
+    }
+    (refused, accepted)
+}
+
+/// The restart file of `sim`, as bytes.
+pub fn to_bytes(sim: &Simulation) -> Vec<u8> {
+    let mut sections: Vec<W> = Vec::with_capacity(SECTIONS.len());
+    // identity
     let mut w = W::default();
-    w.0.extend_from_slice(MAGIC);
-    w.u64(VERSION as u64);
+    let id = identity(sim);
+    w.u64(id.len() as u64);
+    for (k, v) in &id {
+        w.str(k);
+        w.str(v);
+    }
+    sections.push(w);
+    // clock
+    let mut w = W::default();
     w.u64(sim.step);
     w.f64(sim.time);
     w.u64(sim.removed);
+    sections.push(w);
+    // particles
+    let mut w = W::default();
     let p = &sim.particles;
     w.u64(p.len() as u64);
     w.u64(p.next_id);
@@ -146,7 +377,9 @@ pub fn write(sim: &Simulation, path: &Path) -> Result<()> {
         w.column(&c.name, c.data.default_column());
         w.column(&c.name, c.data.column());
     }
+    sections.push(w);
     // neighbour list exactly as built
+    let mut w = W::default();
     let nb = &sim.nbr;
     w.f64(nb.skin);
     w.u64(nb.builds);
@@ -162,7 +395,9 @@ pub fn write(sim: &Simulation, path: &Path) -> Result<()> {
     w.u32s(&nb.slab_start);
     w.u64(nb.slab_wrap as u64);
     w.v3s(&nb.x0);
+    sections.push(w);
     // wall contacts with their springs
+    let mut w = W::default();
     let wc = &sim.wall_contacts;
     w.u64(wc.roll_on as u64);
     w.u32s(&wc.first);
@@ -174,13 +409,17 @@ pub fn write(sim: &Simulation, path: &Path) -> Result<()> {
     );
     w.v3s(&wc.shear);
     w.v3s(&wc.roll);
+    sections.push(w);
     // walls (moving walls have moved)
+    let mut w = W::default();
     w.u64(sim.walls.len() as u64);
     for wall in &sim.walls {
         w.str(wall.shape.name());
         w.f64s(&wall.shape.get().state());
     }
+    sections.push(w);
     // insertion generators
+    let mut w = W::default();
     w.u64(sim.inserters.len() as u64);
     for ins in &sim.inserters {
         w.u64(ins.rng.state);
@@ -189,68 +428,216 @@ pub fn write(sim: &Simulation, path: &Path) -> Result<()> {
         w.u64(ins.done as u64);
         w.f64(ins.next_time);
     }
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, &w.0)
-        .with_context(|| format!("{}: cannot write restart file", tmp.display()))?;
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("{}: cannot write restart file", path.display()))?;
-    Ok(())
+    sections.push(w);
+
+    let mut out = W::default();
+    out.0.extend_from_slice(MAGIC);
+    out.u64(VERSION as u64);
+    out.u64(SECTIONS.len() as u64);
+    for (name, s) in SECTIONS.iter().zip(&sections) {
+        let start = out.0.len();
+        out.0.extend_from_slice(&tag(name));
+        out.u64(s.0.len() as u64);
+        out.0.extend_from_slice(&s.0);
+        let crc = crc32fast::hash(&out.0[start..]);
+        out.0.extend_from_slice(&crc.to_le_bytes());
+    }
+    out.0.extend_from_slice(END);
+    let total = out.0.len() + 8 + 4;
+    out.u64(total as u64);
+    let crc = crc32fast::hash(&out.0);
+    out.0.extend_from_slice(&crc.to_le_bytes());
+    out.0
 }
 
-/// Loads a restart file into a run built from the same case (`Simulation::from_config` with
-/// no insertion done yet); checks that the case and the file agree.
+/// Writes the state of `sim` to `path` (through a temporary file in the same folder renamed
+/// into place, so no half-written restart file ever carries the name).
+pub fn write(sim: &Simulation, path: &Path) -> Result<()> {
+    crate::io::atomic::write(path, &to_bytes(sim))
+        .with_context(|| format!("{}: cannot write restart file", path.display()))
+}
+
+fn le64(b: &[u8], at: usize) -> u64 {
+    u64::from_le_bytes(b[at..at + 8].try_into().expect("8 bytes"))
+}
+
+fn le32(b: &[u8], at: usize) -> u32 {
+    u32::from_le_bytes(b[at..at + 4].try_into().expect("4 bytes"))
+}
+
 /// Reads and checks the magic word and format version at the start of a restart file.
-fn header(r: &mut R) -> Result<()> {
-    if r.take(16)? != MAGIC {
-        bail!("{}: not a foamdem restart file (bad magic word)", r.file);
+fn header(b: &[u8], file: &str) -> Result<()> {
+    if b.len() < 16 || &b[..16] != MAGIC {
+        bail!("{file}: not a foamdem restart file (bad magic word)");
     }
-    let v = r.u64()?;
-    if v != VERSION as u64 {
+    if b.len() < 24 {
         bail!(
-            "{}: restart version {v}: expected {VERSION} (written by another foamdem version)",
-            r.file
+            "{file}: restart file truncated in the header: {} bytes, expected at least {HEADER}",
+            b.len()
         );
     }
+    let v = le64(b, 16);
+    if v != VERSION as u64 {
+        let why = if v < VERSION as u64 {
+            "written by an older foamdem, without checksums: resume it with that version, or run the case afresh"
+        } else {
+            "written by a newer foamdem, or damaged"
+        };
+        bail!("{file}: restart version {v}: expected {VERSION} ({why})");
+    }
     Ok(())
 }
 
-/// Checks that `path` is a restart file this build can resume from (magic word and format
-/// version only), for `foamdem check`.
-pub fn check_header(path: &Path) -> Result<()> {
-    use std::io::Read;
-    let mut bytes = Vec::with_capacity(24);
-    std::fs::File::open(path)
-        .and_then(|f| f.take(24).read_to_end(&mut bytes))
-        .with_context(|| format!("{}: cannot read restart file", path.display()))?;
-    header(&mut R {
-        b: &bytes,
-        at: 0,
-        file: path.display().to_string(),
-    })
+/// Checks the whole frame of a restart file (header, every section's name, length and
+/// checksum, the trailer and the file's checksum) and returns the sections' payloads.
+fn split<'a>(b: &'a [u8], file: &str) -> Result<Vec<&'a [u8]>> {
+    header(b, file)?;
+    if b.len() < HEADER {
+        bail!(
+            "{file}: restart file truncated in the header: {} bytes, expected at least {HEADER}",
+            b.len()
+        );
+    }
+    let count = le64(b, 24);
+    if count != SECTIONS.len() as u64 {
+        bail!(
+            "{file}: damaged restart file: the header counts {count} sections: expected {}",
+            SECTIONS.len()
+        );
+    }
+    let mut out = Vec::with_capacity(SECTIONS.len());
+    let mut at = HEADER;
+    for (k, name) in SECTIONS.iter().enumerate() {
+        if b.len() < at + 24 {
+            bail!(
+                "{file}: restart file truncated in section `{name}`: it starts at byte {at}, the file ends at byte {}",
+                b.len()
+            );
+        }
+        if b[at..at + 16] != tag(name) {
+            let found: String = String::from_utf8_lossy(&b[at..at + 16])
+                .chars()
+                .filter(|c| !c.is_control())
+                .collect();
+            bail!(
+                "{file}: damaged restart file: section {} at byte {at} is `{found}`: expected `{name}` (sections out of order, or bytes changed)",
+                k + 1
+            );
+        }
+        let n = le64(b, at + 16);
+        let end = (n <= b.len() as u64).then(|| at + n as usize + FRAME);
+        let Some(end) = end.filter(|&e| e <= b.len()) else {
+            bail!(
+                "{file}: restart file truncated in section `{name}`: it needs bytes {at}..{}, the file has {}",
+                (at as u64 + FRAME as u64).saturating_add(n),
+                b.len()
+            );
+        };
+        let stored = le32(b, end - 4);
+        let crc = crc32fast::hash(&b[at..end - 4]);
+        if stored != crc {
+            bail!(
+                "{file}: damaged restart file: section `{name}` (bytes {at}..{end}) fails its checksum (stored {stored:08x}, computed {crc:08x})"
+            );
+        }
+        out.push(&b[at + 24..end - 4]);
+        at = end;
+    }
+    if b.len() < at + TRAILER {
+        bail!(
+            "{file}: restart file truncated after its last section: {} bytes, expected {}",
+            b.len(),
+            at + TRAILER
+        );
+    }
+    if b[at..at + 16] != *END {
+        bail!("{file}: damaged restart file: no end marker at byte {at}");
+    }
+    if b.len() > at + TRAILER {
+        bail!(
+            "{file}: damaged restart file: {} bytes after its end (appended to?)",
+            b.len() - at - TRAILER
+        );
+    }
+    let stated = le64(b, at + 16);
+    let stored = le32(b, at + 24);
+    let crc = crc32fast::hash(&b[..at + 24]);
+    if stated != b.len() as u64 || stored != crc {
+        bail!(
+            "{file}: damaged restart file: the trailer states {stated} bytes and checksum {stored:08x}; the file has {} bytes and checksum {crc:08x}",
+            b.len()
+        );
+    }
+    Ok(out)
 }
 
+/// Checks that `path` is a restart file this build can resume from: format version, every
+/// section's checksum and the file's (for `foamdem check`; the case's identity is compared
+/// when the run resumes).
+pub fn check_header(path: &Path) -> Result<()> {
+    let bytes = std::fs::read(path)
+        .with_context(|| format!("{}: cannot read restart file", path.display()))?;
+    split(&bytes, &path.display().to_string()).map(|_| ())
+}
+
+/// Loads a restart file into a run built from the same case (`Simulation::from_config_unstarted`):
+/// checks the file's integrity, then that the case is the one that wrote it (no change
+/// accepted beyond those the identity leaves out).
 pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
+    read_accepting(sim, path, &[])
+}
+
+/// As [`read`], accepting changes of the identity fields that `accept` covers (the case's
+/// `restart.accept_changes`; each accepted change is printed as a warning).
+pub fn read_accepting(sim: &mut Simulation, path: &Path, accept: &[String]) -> Result<()> {
     let bytes = std::fs::read(path)
         .with_context(|| format!("{}: cannot read restart file", path.display()))?;
     let file = path.display().to_string();
-    let mut r = R {
-        b: &bytes,
-        at: 0,
-        file: file.clone(),
-    };
-    header(&mut r)?;
-    sim.step = r.u64()?;
-    sim.time = r.f64()?;
-    sim.removed = r.u64()?;
+    let s = split(&bytes, &file)?;
+
+    // identity, compared before anything of the file enters the run
+    let mut r = R::new(s[0], &file, SECTIONS[0]);
+    let n_id = r.len()?;
+    let mut stored = Vec::with_capacity(n_id);
+    for _ in 0..n_id {
+        stored.push((r.str()?, r.str()?));
+    }
+    r.finish()?;
+    let (refused, accepted) = differences(&stored, &identity(sim), accept);
+    if !refused.is_empty() {
+        bail!(
+            "{file}: written by another case, or the case changed since: {} field{} differ{} (end time, output, restart, progress and threads may change; other fields only when listed in restart.accept_changes, never {}):\n  {}",
+            refused.len(),
+            if refused.len() == 1 { "" } else { "s" },
+            if refused.len() == 1 { "s" } else { "" },
+            STRUCTURAL.join(", "),
+            refused.join("\n  ")
+        );
+    }
+    for a in accepted {
+        eprintln!("warning: {file}: changed since the restart file (restart.accept_changes): {a}");
+    }
+
+    let mut r = R::new(s[1], &file, SECTIONS[1]);
+    let step = r.u64()?;
+    let time = r.f64()?;
+    let removed = r.u64()?;
+    r.finish()?;
+    if !time.is_finite() || time < 0.0 {
+        bail!("{}: corrupt: time {time}", r.at());
+    }
+
+    let mut r = R::new(s[2], &file, SECTIONS[2]);
     let n = r.u64()? as usize;
     let p = &mut sim.particles;
     p.next_id = r.u64()?;
     // the core columns: the same names and kinds in the same order as this build declares
-    let n_core = r.u64()? as usize;
+    let n_core = r.u64()?;
     let mut core = p.core_columns_mut();
-    if n_core != core.len() {
+    if n_core != core.len() as u64 {
         bail!(
-            "{file}: {n_core} core particle columns: expected {} ({})",
+            "{}: {n_core} core particle columns: expected {} ({})",
+            r.at(),
             core.len(),
             core.iter().map(|c| c.name).collect::<Vec<_>>().join(", ")
         );
@@ -259,7 +646,8 @@ pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
         let (name, kind, len, bytes) = r.column()?;
         if name != c.name || kind != c.col.kind() {
             bail!(
-                "{file}: particle column `{name}` ({}): expected `{}` ({})",
+                "{}: particle column `{name}` ({}): expected `{}` ({})",
+                r.at(),
                 kind.name(),
                 c.name,
                 c.col.kind().name()
@@ -267,7 +655,8 @@ pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
         }
         if len != n {
             bail!(
-                "{file}: corrupt restart file: column `{name}` has {len} entries for {n} particles"
+                "{}: corrupt: column `{name}` has {len} entries for {n} particles",
+                r.at()
             );
         }
         c.col.clear();
@@ -282,29 +671,32 @@ pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
         .any(|m| *m as usize >= sim.materials.len())
     {
         bail!(
-            "{file}: a particle's material index is beyond the case's {} materials",
+            "{}: a particle's material index is beyond the case's {} materials",
+            r.at(),
             sim.materials.len()
         );
     }
     // the registered columns: those this run registered must be in the file with their kind;
     // the file's others are kept for the models that register them later
     let mut reg: Vec<Column> = Vec::new();
-    for _ in 0..r.u64()? {
+    for _ in 0..r.len()? {
         let output = r.u64()? != 0;
         let (name, kind, len, bytes) = r.column()?;
         if len != 1 {
-            bail!("{file}: corrupt restart file: column `{name}` has {len} defaults");
+            bail!("{}: corrupt: column `{name}` has {len} defaults", r.at());
         }
         let Some(mut data) = Storage::empty(kind, bytes) else {
             bail!(
-                "{file}: registered column `{name}` of kind {}: not a registrable kind",
+                "{}: registered column `{name}` of kind {}: not a registrable kind",
+                r.at(),
                 kind.name()
             );
         };
         let (name2, kind2, len, bytes) = r.column()?;
         if name2 != name || kind2 != kind || len != n {
             bail!(
-                "{file}: corrupt restart file: column `{name}` ({} entries for {n} particles)",
+                "{}: corrupt: column `{name}` ({} entries for {n} particles)",
+                r.at(),
                 len
             );
         }
@@ -315,6 +707,7 @@ pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
         }
         reg.push(Column { name, output, data });
     }
+    r.finish()?;
     for c in p.props.columns_mut() {
         match reg.iter().position(|f| f.name == c.name) {
             Some(k) if reg[k].data.kind() == c.data.kind() => {
@@ -333,36 +726,55 @@ pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
         }
     }
     reg.into_iter().for_each(|c| p.props.adopt(c));
+
+    let mut r = R::new(s[3], &file, SECTIONS[3]);
     let nb = &mut sim.nbr;
     nb.skin = r.f64()?;
     nb.builds = r.u64()?;
-    nb.pairs = r.u32s()?.chunks(2).map(|c| [c[0], c[1]]).collect();
+    nb.pairs = r.u32_pairs()?;
     nb.shear = r.v3s()?;
     nb.roll = r.v3s()?;
     nb.first = r.u32s()?;
     nb.slab_start = r.u32s()?;
     nb.slab_wrap = r.u64()? != 0;
     nb.x0 = r.v3s()?;
+    r.finish()?;
+    let m = nb.pairs.len();
     if nb
         .pairs
         .iter()
         .any(|p| p[0] as usize >= n || p[1] as usize >= n)
         || nb.first.len() != n + 1
+        || nb.first.first() != Some(&0)
+        || nb.first.windows(2).any(|w| w[0] > w[1])
+        || nb.first.last().map(|&l| l as usize) != Some(m)
+        || nb.shear.len() != m
+        || nb.roll.len() != if nb.roll_on { m } else { 0 }
         || nb.slab_start.last().copied() != Some(n as u32)
+        || nb.slab_start.windows(2).any(|w| w[0] > w[1])
+        || nb.x0.len() != n
+        || !(nb.skin > 0.0)
     {
-        bail!("{file}: corrupt restart file: neighbour list does not match {n} particles");
+        bail!(
+            "{}: corrupt: neighbour list does not match {n} particles",
+            r.at()
+        );
     }
-    nb.check_slabs()
-        .with_context(|| format!("{file}: corrupt restart file"))?;
+    nb.check_slabs().with_context(|| r.at())?;
+
+    let mut r = R::new(s[4], &file, SECTIONS[4]);
     let wc = &mut sim.wall_contacts;
     let roll_on = r.u64()? != 0;
     if roll_on != wc.roll_on {
-        bail!("{file}: the restart file and the case disagree on the rolling model's history");
+        bail!(
+            "{}: the restart file and the case disagree on the rolling model's history",
+            r.at()
+        );
     }
     wc.first = r.u32s()?;
     wc.element = r
-        .u32s()?
-        .chunks(2)
+        .u32_pairs()?
+        .into_iter()
         .map(|c| ElementId {
             wall: c[0],
             element: c[1],
@@ -370,32 +782,40 @@ pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
         .collect();
     wc.shear = r.v3s()?;
     wc.roll = r.v3s()?;
-    wc.check(n, &sim.walls)
-        .with_context(|| format!("{file}: corrupt restart file"))?;
-    let nwall = r.u64()? as usize;
-    if nwall != sim.walls.len() {
-        bail!("{file}: {nwall} walls: expected {}", sim.walls.len());
+    r.finish()?;
+    wc.check(n, &sim.walls).with_context(|| r.at())?;
+
+    let mut r = R::new(s[5], &file, SECTIONS[5]);
+    let nwall = r.u64()?;
+    if nwall != sim.walls.len() as u64 {
+        bail!("{}: {nwall} walls: expected {}", r.at(), sim.walls.len());
     }
     for (k, wall) in sim.walls.iter_mut().enumerate() {
         let kind = r.str()?;
         if kind != wall.shape.name() {
             bail!(
-                "{file}: wall {k} is a {kind} in the restart file: expected a {} as in the case",
+                "{}: wall {k} is a {kind} in the restart file: expected a {} as in the case",
+                r.at(),
                 wall.shape.name()
             );
         }
         let v = r.f64s()?;
         if !wall.shape.get_mut().set_state(&v) {
             bail!(
-                "{file}: corrupt restart file: {} numbers for wall {k} ({kind})",
+                "{}: corrupt: {} numbers for wall {k} ({kind})",
+                r.at(),
                 v.len()
             );
         }
     }
-    let nins = r.u64()? as usize;
-    if nins != sim.inserters.len() {
+    r.finish()?;
+
+    let mut r = R::new(s[6], &file, SECTIONS[6]);
+    let nins = r.u64()?;
+    if nins != sim.inserters.len() as u64 {
         bail!(
-            "{file}: {nins} insertion commands: expected {} as in the case",
+            "{}: {nins} insertion commands: expected {} as in the case",
+            r.at(),
             sim.inserters.len()
         );
     }
@@ -406,5 +826,9 @@ pub fn read(sim: &mut Simulation, path: &Path) -> Result<()> {
         ins.done = r.u64()? != 0;
         ins.next_time = r.f64()?;
     }
+    r.finish()?;
+    sim.step = step;
+    sim.time = time;
+    sim.removed = removed;
     Ok(())
 }
