@@ -2,6 +2,7 @@
 
 use crate::dem::sim::Simulation;
 use crate::dem::walls;
+use crate::io::atomic::LineLog;
 use crate::io::config::{CasePaths, Config};
 use crate::io::progress::Progress;
 use crate::io::restart;
@@ -83,14 +84,16 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
     }
     // post/wall_loads.csv, a line per output: the mean force of the particles on each wall
     // since the previous line (what load cells under the walls would read)
-    let mut loads = (out_every.is_some() && !sim.walls.is_empty())
-        .then(|| format!("time{}\n", walls::load_columns(&sim.walls)));
+    // (the header written whole, then a line appended per output: a stopped run keeps every
+    // line written)
     let loads_path = paths.case_dir.join("post").join("wall_loads.csv");
-    if loads.is_some() {
-        let dir = paths.case_dir.join("post");
-        std::fs::create_dir_all(&dir)
-            .with_context(|| format!("{}: cannot create", dir.display()))?;
-    }
+    let mut loads = match out_every.is_some() && !sim.walls.is_empty() {
+        true => Some(LineLog::create(
+            &loads_path,
+            &format!("time{}\n", walls::load_columns(&sim.walls)),
+        )?),
+        false => None,
+    };
     sim.take_wall_loads();
     let mut prog = Progress::new(cfg.output.progress_seconds, sim.step);
     let start_step = sim.step;
@@ -111,12 +114,10 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
                 out_index += 1;
             }
         }
-        if let (Some(text), Some(e)) = (loads.as_mut(), out_every) {
+        if let (Some(log), Some(e)) = (loads.as_mut(), out_every) {
             if sim.step % e == 0 {
                 let values = walls::load_values(&sim.take_wall_loads());
-                *text += &format!("{:.9e}{values}\n", sim.time);
-                std::fs::write(&loads_path, text.as_bytes())
-                    .with_context(|| format!("{}: cannot write", loads_path.display()))?;
+                log.line(&format!("{:.9e}{values}\n", sim.time))?;
             }
         }
         if let Some(e) = rst_every {

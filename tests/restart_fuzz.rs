@@ -141,10 +141,18 @@ fn damaged_restart_files_are_refused_by_foamdem_run() {
         );
         assert_eq!(status.code(), Some(1), "case {k} ({what}): {err}");
         assert!(err.contains("damaged.bin"), "case {k} ({what}): {err}");
-        let kind = ["flips", "truncated", "zeroed", "appended", "swapped", "repeated", "overwritten"]
-            .into_iter()
-            .find(|w| what.contains(w))
-            .unwrap_or("other");
+        let kind = [
+            "flips",
+            "truncated",
+            "zeroed",
+            "appended",
+            "swapped",
+            "repeated",
+            "overwritten",
+        ]
+        .into_iter()
+        .find(|w| what.contains(w))
+        .unwrap_or("other");
         *kinds.entry(kind).or_insert(0) += 1;
     }
     std::fs::remove_dir_all(&dir).ok();

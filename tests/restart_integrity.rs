@@ -37,7 +37,11 @@ fn damage_in_every_section_is_refused_naming_the_file_and_section() {
     let dir = std::env::temp_dir().join(format!("foamdem-damage-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("damaged.bin");
-    assert_eq!(load_error(&cfg, &file, &good), None, "the intact file loads");
+    assert_eq!(
+        load_error(&cfg, &file, &good),
+        None,
+        "the intact file loads"
+    );
     let secs = sections(&good);
     let names: Vec<&str> = secs.iter().map(|s| s.0.as_str()).collect();
     assert_eq!(names, restart::SECTIONS);
@@ -45,13 +49,21 @@ fn damage_in_every_section_is_refused_naming_the_file_and_section() {
     for (name, start, end) in &secs {
         // a bit in the payload's middle, in the name, in the length; truncation inside
         let mid = (start + 24 + end - 4) / 2;
-        for (what, at, bit) in [("payload", mid, 3), ("name", start + 2, 0), ("length", start + 17, 5)] {
+        for (what, at, bit) in [
+            ("payload", mid, 3),
+            ("name", start + 2, 0),
+            ("length", start + 17, 5),
+        ] {
             let mut b = good.clone();
             b[at] ^= 1 << bit;
-            let e = load_error(&cfg, &file, &b).unwrap_or_else(|| panic!("{what} flip in `{name}` loaded"));
+            let e = load_error(&cfg, &file, &b)
+                .unwrap_or_else(|| panic!("{what} flip in `{name}` loaded"));
             assert!(e.contains("damaged.bin"), "{e}");
             if what == "payload" {
-                assert!(e.contains(&format!("section `{name}`")) && e.contains("checksum"), "{e}");
+                assert!(
+                    e.contains(&format!("section `{name}`")) && e.contains("checksum"),
+                    "{e}"
+                );
             }
             tried += 1;
         }
@@ -68,7 +80,10 @@ fn damage_in_every_section_is_refused_naming_the_file_and_section() {
     let mut b = good.clone();
     b.extend_from_slice(&[0u8; 5]);
     let e = load_error(&cfg, &file, &b).unwrap();
-    assert!(e.contains("damaged.bin") && e.contains("5 bytes after its end"), "{e}");
+    assert!(
+        e.contains("damaged.bin") && e.contains("5 bytes after its end"),
+        "{e}"
+    );
     let mut b = good.clone();
     let n = b.len();
     b[n - 2] ^= 0x10;
@@ -80,7 +95,10 @@ fn damage_in_every_section_is_refused_naming_the_file_and_section() {
     b.extend_from_slice(&good[a.1..a.2]);
     b.extend_from_slice(&good[c.2..]);
     let e = load_error(&cfg, &file, &b).unwrap();
-    assert!(e.contains("damaged.bin") && e.contains("is `wall contacts`: expected `neighbours`"), "{e}");
+    assert!(
+        e.contains("damaged.bin") && e.contains("is `wall contacts`: expected `neighbours`"),
+        "{e}"
+    );
     std::fs::remove_dir_all(&dir).ok();
     eprintln!("{tried} damaged files refused");
 }
@@ -101,7 +119,10 @@ fn another_case_is_refused_listing_every_difference() {
     let cfg = Config::parse(&other, "other").unwrap();
     let e = load_error(&cfg, &file, &good).expect("another case's restart file loaded");
     eprintln!("{e}");
-    assert!(e.contains("other.bin") && e.contains("written by another case"), "{e}");
+    assert!(
+        e.contains("other.bin") && e.contains("written by another case"),
+        "{e}"
+    );
     for line in [
         "dt: restart file 2e-6, case 1e-6",
         "materials: restart file p, w, case beads, w",
@@ -113,21 +134,42 @@ fn another_case_is_refused_listing_every_difference() {
     ] {
         assert!(e.contains(line), "missing `{line}` in\n{e}");
     }
-    assert!(e.contains("count: Some(300)") && e.contains("count: Some(250)"), "{e}");
+    assert!(
+        e.contains("count: Some(300)") && e.contains("count: Some(250)"),
+        "{e}"
+    );
     // a changed restitution is refused, unless the case accepts material_pairs; dt never
-    let soft = case_json(1.0, "").replace("\"restitution\": 0.5, \"friction\": 0.5, \"density\"", "\"restitution\": 0.2, \"friction\": 0.5, \"density\"");
+    let soft = case_json(1.0, "").replace(
+        "\"restitution\": 0.5, \"friction\": 0.5, \"density\"",
+        "\"restitution\": 0.2, \"friction\": 0.5, \"density\"",
+    );
     let cfg = Config::parse(&soft, "soft").unwrap();
     let e = load_error(&cfg, &file, &good).unwrap();
-    assert!(e.contains("2 fields differ") && e.contains("material_pairs.p/p: restart file") && e.contains("restitution: 0.2"), "{e}");
+    assert!(
+        e.contains("2 fields differ")
+            && e.contains("material_pairs.p/p: restart file")
+            && e.contains("restitution: 0.2"),
+        "{e}"
+    );
     let accepted = case_json(1.0, r#""accept_changes": ["material_pairs", "dt"]"#);
-    let cfg = Config::parse(&accepted.replace("\"restitution\": 0.5, \"friction\": 0.5, \"density\"", "\"restitution\": 0.2, \"friction\": 0.5, \"density\""), "soft").unwrap();
+    let cfg = Config::parse(
+        &accepted.replace(
+            "\"restitution\": 0.5, \"friction\": 0.5, \"density\"",
+            "\"restitution\": 0.2, \"friction\": 0.5, \"density\"",
+        ),
+        "soft",
+    )
+    .unwrap();
     let mut sim = Simulation::from_config_unstarted(&cfg).unwrap();
     std::fs::write(&file, &good).unwrap();
     restart::read_accepting(&mut sim, &file, &cfg.restart.accept_changes).unwrap();
     assert_eq!(sim.step, 2000);
     let cfg = Config::parse(&accepted.replace("\"dt\": 2e-6", "\"dt\": 1e-6"), "dt").unwrap();
     let mut sim = Simulation::from_config_unstarted(&cfg).unwrap();
-    let e = format!("{:#}", restart::read_accepting(&mut sim, &file, &cfg.restart.accept_changes).unwrap_err());
+    let e = format!(
+        "{:#}",
+        restart::read_accepting(&mut sim, &file, &cfg.restart.accept_changes).unwrap_err()
+    );
     assert!(e.contains("dt: restart file 2e-6, case 1e-6"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -168,10 +210,18 @@ fn a_new_end_time_resumes_to_the_state_of_an_uninterrupted_run() {
     // the final restart files are the same bytes
     let straight = case_dir("straight", &case_json(0.008, r#""interval": 0.004"#));
     let out = run(&straight);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let split = case_dir("split", &case_json(0.004, r#""interval": 0.004"#));
     let out = run(&split);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let first = restart_files(&split);
     assert_eq!(first.len(), 1);
     let from = first[0].strip_prefix(&split).unwrap().display().to_string();
@@ -182,13 +232,20 @@ fn a_new_end_time_resumes_to_the_state_of_an_uninterrupted_run() {
     .unwrap();
     let out = run(&split);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success() && err.contains("resumed from"), "{err}");
+    assert!(
+        out.status.success() && err.contains("resumed from"),
+        "{err}"
+    );
     let a = restart_files(&straight);
     let b = restart_files(&split);
     assert_eq!(a.len(), 2);
     assert_eq!(a.last().unwrap().file_name(), b.last().unwrap().file_name());
-    let same = std::fs::read(a.last().unwrap()).unwrap() == std::fs::read(b.last().unwrap()).unwrap();
+    let same =
+        std::fs::read(a.last().unwrap()).unwrap() == std::fs::read(b.last().unwrap()).unwrap();
     std::fs::remove_dir_all(&straight).ok();
     std::fs::remove_dir_all(&split).ok();
-    assert!(same, "the resumed run's final restart file differs from the uninterrupted run's");
+    assert!(
+        same,
+        "the resumed run's final restart file differs from the uninterrupted run's"
+    );
 }

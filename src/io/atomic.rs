@@ -54,6 +54,45 @@ pub fn write_with(path: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result
     r
 }
 
+/// A text file written a line at a time (CSV logs): each line goes to the file in one
+/// unbuffered write, so a run stopped at any moment leaves only whole lines.
+pub struct LineLog {
+    file: std::fs::File,
+    path: PathBuf,
+}
+
+impl LineLog {
+    /// Creates (or replaces) `path` holding `header`, written atomically; its folder is
+    /// created if needed.
+    pub fn create(path: &Path, header: &str) -> Result<LineLog> {
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("{}: cannot create", dir.display()))?;
+        }
+        write(path, header.as_bytes())?;
+        Self::append(path)
+    }
+
+    /// Opens `path` to append lines to it.
+    pub fn append(path: &Path) -> Result<LineLog> {
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .with_context(|| format!("{}: cannot open to append", path.display()))?;
+        Ok(LineLog {
+            file,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// Appends one line (`line` ends with a line break).
+    pub fn line(&mut self, line: &str) -> Result<()> {
+        self.file
+            .write_all(line.as_bytes())
+            .with_context(|| format!("{}: cannot write", self.path.display()))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -140,16 +140,24 @@ impl<'a> R<'a> {
         }
     }
     fn u64(&mut self) -> Result<u64> {
-        Ok(u64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
+        Ok(u64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
     }
     fn f64(&mut self) -> Result<f64> {
-        Ok(f64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
+        Ok(f64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
     }
     /// A list length, at most the bytes left (each entry takes at least one byte).
     fn len(&mut self) -> Result<usize> {
         let n = self.u64()?;
         if n > (self.b.len() - self.at) as u64 {
-            bail!("{}: corrupt: list length {n} at byte {}", self.at(), self.at);
+            bail!(
+                "{}: corrupt: list length {n} at byte {}",
+                self.at(),
+                self.at
+            );
         }
         Ok(n as usize)
     }
@@ -178,7 +186,11 @@ impl<'a> R<'a> {
     fn u32_pairs(&mut self) -> Result<Vec<[u32; 2]>> {
         let v = self.u32s()?;
         if v.len() % 2 != 0 {
-            bail!("{}: corrupt: a list of pairs of odd length {}", self.at(), v.len());
+            bail!(
+                "{}: corrupt: a list of pairs of odd length {}",
+                self.at(),
+                v.len()
+            );
         }
         Ok(v.chunks(2).map(|c| [c[0], c[1]]).collect())
     }
@@ -191,7 +203,10 @@ impl<'a> R<'a> {
         let name = self.str()?;
         let tag = self.u64()?;
         let Some(kind) = Kind::from_tag(tag) else {
-            bail!("{}: corrupt: column `{name}` of unknown kind {tag}", self.at());
+            bail!(
+                "{}: corrupt: column `{name}` of unknown kind {tag}",
+                self.at()
+            );
         };
         let n = self.len()?;
         let bytes = self.take(n * packed_size(kind))?;
@@ -233,7 +248,10 @@ pub fn identity(sim: &Simulation) -> Vec<(String, String)> {
     put("gravity".into(), v3(&sim.gravity));
     put("domain.min".into(), v3(&sim.domain.min));
     put("domain.max".into(), v3(&sim.domain.max));
-    put("domain.periodic".into(), format!("{:?}", sim.domain.periodic));
+    put(
+        "domain.periodic".into(),
+        format!("{:?}", sim.domain.periodic),
+    );
     put("neighbours.skin".into(), format!("{:?} m", sim.nbr.skin));
     put("contact".into(), format!("{:?}", sim.contact));
     put("rolling".into(), format!("{:?}", sim.rolling));
@@ -296,7 +314,10 @@ pub fn identity(sim: &Simulation) -> Vec<(String, String)> {
             );
         }
     }
-    put("insertion".into(), format!("{} commands", sim.inserters.len()));
+    put(
+        "insertion".into(),
+        format!("{} commands", sim.inserters.len()),
+    );
     for (k, ins) in sim.inserters.iter().enumerate() {
         put(format!("insertion[{k}]"), format!("{:?}", ins.spec));
     }
@@ -325,7 +346,11 @@ pub fn differences(
         id.iter().find(|(key, _)| key == k).map(|(_, v)| v.clone())
     };
     let mut keys: Vec<&String> = file.iter().map(|(k, _)| k).collect();
-    keys.extend(case.iter().map(|(k, _)| k).filter(|k| find(file, k).is_none()));
+    keys.extend(
+        case.iter()
+            .map(|(k, _)| k)
+            .filter(|k| find(file, k).is_none()),
+    );
     for k in keys {
         let (a, b) = (find(file, k), find(case, k));
         if a == b {

@@ -286,7 +286,7 @@ pub fn write_binary(path: &Path, header: &str, triangles: &[[V3; 3]]) -> Result<
         }
         b.extend_from_slice(&[0, 0]);
     }
-    std::fs::write(path, b).with_context(|| format!("{}: cannot write", path.display()))
+    crate::io::atomic::write(path, &b)
 }
 
 /// Writes triangles as an ASCII STL with one solid.
@@ -306,5 +306,5 @@ pub fn write_ascii(path: &Path, solid: &str, triangles: &[[V3; 3]]) -> Result<()
         s += "    endloop\n  endfacet\n";
     }
     let _ = writeln!(s, "endsolid {solid}");
-    std::fs::write(path, s).with_context(|| format!("{}: cannot write", path.display()))
+    crate::io::atomic::write(path, s.as_bytes())
 }

@@ -5,6 +5,7 @@
 
 use crate::dem::particles::{ColumnRef, Particles, V3};
 use crate::dem::walls::Wall;
+use crate::io::atomic;
 use anyhow::{Context, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -57,17 +58,34 @@ fn piece(
     })
 }
 
-fn export(path: &Path, title: &str, data: DataSet) -> Result<()> {
-    Vtk {
+/// Writes a VTK XML file atomically (a temporary name in the same folder, then renamed).
+pub(crate) fn export(path: &Path, title: &str, data: DataSet) -> Result<()> {
+    let vtk = Vtk {
         version: Version::new((1, 0)),
         title: title.into(),
         byte_order: ByteOrder::LittleEndian,
         data,
         file_path: None,
-    }
-    .export(path)
-    .map_err(|e| anyhow::anyhow!("{e:?}"))
+    };
+    atomic::write_with(path, |tmp| {
+        vtk.export(tmp).map_err(|e| anyhow::anyhow!("{e:?}"))
+    })
     .with_context(|| format!("{}: cannot write VTK file", path.display()))
+}
+
+/// The text of a `.pvd` series: one entry per (time, file).
+pub(crate) fn pvd_text<'a>(entries: impl Iterator<Item = (f64, &'a str)>) -> String {
+    let mut s = String::from(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
+    );
+    for (t, f) in entries {
+        let _ = writeln!(
+            s,
+            "    <DataSet timestep=\"{t:.9e}\" group=\"\" part=\"0\" file=\"{f}\"/>"
+        );
+    }
+    s += "  </Collection>\n</VTKFile>\n";
+    s
 }
 
 impl VtkWriter {
@@ -126,20 +144,12 @@ impl VtkWriter {
 
     fn write_pvd(&self) -> Result<()> {
         for (which, file) in [(0, "particles.pvd"), (1, "walls.pvd")] {
-            let mut s = String::from(
-                "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
+            let s = pvd_text(
+                self.entries
+                    .iter()
+                    .map(|(t, pn, wn)| (*t, if which == 0 { pn.as_str() } else { wn.as_str() })),
             );
-            for (t, pn, wn) in &self.entries {
-                let f = if which == 0 { pn } else { wn };
-                let _ = writeln!(
-                    s,
-                    "    <DataSet timestep=\"{t:.9e}\" group=\"\" part=\"0\" file=\"{f}\"/>"
-                );
-            }
-            s += "  </Collection>\n</VTKFile>\n";
-            let path = self.dir.join(file);
-            std::fs::write(&path, s)
-                .with_context(|| format!("{}: cannot write", path.display()))?;
+            atomic::write(&self.dir.join(file), s.as_bytes())?;
         }
         Ok(())
     }

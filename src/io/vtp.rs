@@ -49,16 +49,7 @@ pub fn write_vtp(
         },
         ..Default::default()
     };
-    Vtk {
-        version: Version::new((1, 0)),
-        title: "foamdem mesh wall".into(),
-        byte_order: ByteOrder::LittleEndian,
-        data: DataSet::from(piece),
-        file_path: None,
-    }
-    .export(path)
-    .map_err(|e| anyhow::anyhow!("{e:?}"))
-    .with_context(|| format!("{}: cannot write the VTK polydata file", path.display()))
+    crate::io::vtk::export(path, "foamdem mesh wall", DataSet::from(piece))
 }
 
 /// A `.vtp` series of one mesh with its `.pvd` index.
@@ -94,18 +85,8 @@ impl VtpSeries {
         let path = self.dir.join(&file);
         write_vtp(&path, mesh, vertices, cell_data)?;
         self.entries.push((time, file));
-        let mut s = String::from(
-            "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
-        );
-        for (t, f) in &self.entries {
-            let _ = writeln!(
-                s,
-                "    <DataSet timestep=\"{t:.9e}\" group=\"\" part=\"0\" file=\"{f}\"/>"
-            );
-        }
-        s += "  </Collection>\n</VTKFile>\n";
-        let pvd = self.dir.join(format!("{}.pvd", self.name));
-        std::fs::write(&pvd, s).with_context(|| format!("{}: cannot write", pvd.display()))?;
+        let s = crate::io::vtk::pvd_text(self.entries.iter().map(|(t, f)| (*t, f.as_str())));
+        crate::io::atomic::write(&self.dir.join(format!("{}.pvd", self.name)), s.as_bytes())?;
         Ok(path)
     }
 }
@@ -138,5 +119,5 @@ pub fn write_wear_csv(path: &Path, mesh: &TriMesh, wear: &TriangleWear) -> Resul
             wear.mean_shear(t)
         );
     }
-    std::fs::write(path, s).with_context(|| format!("{}: cannot write", path.display()))
+    crate::io::atomic::write(path, s.as_bytes())
 }
