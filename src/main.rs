@@ -49,6 +49,11 @@ fn main() {
         Cmd::Prescribe { case } => foamdem::coupling::prescribed::run_prescribed(&case),
     };
     if let Err(e) = r {
+        // a run stopped by a signal ends as the shells expect (128 + signal)
+        if let Some(i) = e.downcast_ref::<foamdem::run::Interrupted>() {
+            eprintln!("foamdem: {i}");
+            std::process::exit(i.exit_code());
+        }
         eprintln!("foamdem: error: {e:#}");
         std::process::exit(1);
     }

@@ -19,6 +19,38 @@ pub struct RunSummary {
     pub particle_steps_per_second: f64,
 }
 
+/// A run stopped by SIGINT or SIGTERM after writing its restart file and summary; `foamdem`
+/// exits with 128 + `signal` (130, 143).
+#[derive(Debug, Clone)]
+pub struct Interrupted {
+    pub signal: i32,
+    pub step: u64,
+    pub time: f64,
+    pub restart: std::path::PathBuf,
+}
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(
+            f,
+            "interrupted by {} at step {}, t = {:.6e} s; restart written to {}",
+            crate::signals::name(self.signal),
+            self.step,
+            self.time,
+            self.restart.display()
+        )
+    }
+}
+
+impl std::error::Error for Interrupted {}
+
+impl Interrupted {
+    /// The exit status of a process stopped so (the shells' 128 + signal).
+    pub fn exit_code(&self) -> i32 {
+        128 + self.signal
+    }
+}
+
 /// Builds the run of a case: fresh, or resumed from `restart.from`.
 pub fn prepare(paths: &CasePaths, cfg: &Config) -> Result<Simulation> {
     let file = paths.json.display().to_string();
@@ -51,8 +83,11 @@ pub fn prepare(paths: &CasePaths, cfg: &Config) -> Result<Simulation> {
     }
 }
 
-/// Runs a case to its end time, writing VTK and restart files on their schedules.
+/// Runs a case to its end time, writing VTK and restart files on their schedules. On SIGINT
+/// or SIGTERM it finishes the step, writes a restart file and the summary, and returns
+/// [`Interrupted`] as the error.
 pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
+    crate::signals::install().context("cannot install the SIGINT/SIGTERM handlers")?;
     let mut sim = prepare(paths, cfg)?;
     let vtk_dir = paths.case_dir.join(&cfg.output.dir);
     let mut vtk = match cfg.output.interval {
@@ -97,14 +132,21 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
     sim.take_wall_loads();
     let mut prog = Progress::new(cfg.output.progress_seconds, sim.step);
     let start_step = sim.step;
-    while sim.step < end_step {
-        // run up to the next event, in chunks short enough for progress lines
-        let mut next = end_step.min(sim.step + 200);
+    // steps per call of `advance`: at most 200, and about 50 ms of work, so progress lines
+    // and a stop request are seen soon (how a run is cut into calls changes no result)
+    let mut chunk = 1u64;
+    let mut stop = crate::signals::requested();
+    while sim.step < end_step && stop.is_none() {
+        // run up to the next event
+        let mut next = end_step.min(sim.step + chunk);
         for e in [out_every, rst_every].into_iter().flatten() {
             next = next.min((sim.step / e + 1) * e);
         }
         let n = next - sim.step;
+        let t0 = std::time::Instant::now();
         sim.advance(n)?;
+        let per_step = t0.elapsed().as_secs_f64() / n as f64;
+        chunk = ((0.05 / per_step.max(1e-9)) as u64).clamp(1, 200);
         prog.add(n, sim.particles.len());
         if let (Some(v), Some(e)) = (vtk.as_mut(), out_every) {
             if sim.step % e == 0 {
@@ -131,8 +173,28 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
             }
         }
         prog.report(sim.step, end_step, sim.time, sim.particles.len(), false);
+        stop = crate::signals::requested();
     }
     prog.report(sim.step, end_step, sim.time, sim.particles.len(), true);
+    let interrupted = match stop {
+        Some(signal) => {
+            let path = restart_dir.join(format!("restart_{:012}.bin", sim.step));
+            std::fs::create_dir_all(&restart_dir).with_context(|| {
+                format!(
+                    "{}: cannot create the restart folder",
+                    restart_dir.display()
+                )
+            })?;
+            restart::write(&sim, &path)?;
+            Some(Interrupted {
+                signal,
+                step: sim.step,
+                time: sim.time,
+                restart: path,
+            })
+        }
+        None => None,
+    };
     let summary = RunSummary {
         steps: sim.step - start_step,
         particles: sim.particles.len(),
@@ -141,9 +203,13 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
         particle_steps_per_second: prog.rate(),
     };
     eprintln!(
-        "finished: {} steps, {} particles, {} removed for leaving the domain, {} neighbour builds, {:.3e} particle-steps/s",
+        "{}: {} steps, {} particles, {} removed for leaving the domain, {} neighbour builds, {:.3e} particle-steps/s",
+        if interrupted.is_some() { "stopped" } else { "finished" },
         summary.steps, summary.particles, summary.removed, sim.nbr.builds, summary.particle_steps_per_second
     );
     eprint!("{}", sim.timers.table());
-    Ok(summary)
+    match interrupted {
+        Some(i) => Err(i.into()),
+        None => Ok(summary),
+    }
 }
