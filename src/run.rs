@@ -83,16 +83,60 @@ pub fn prepare(paths: &CasePaths, cfg: &Config) -> Result<Simulation> {
     }
 }
 
+/// Whether `name` is one the run loop gives restart files (`restart_` and 12 digits, `.bin`)
+/// or a temporary of one.
+fn is_restart_file(name: &str) -> bool {
+    let name = name
+        .strip_prefix('.')
+        .and_then(|n| n.split_once(".tmp").map(|(n, _)| n))
+        .unwrap_or(name);
+    name.strip_prefix("restart_")
+        .and_then(|r| r.strip_suffix(".bin"))
+        .is_some_and(|d| d.len() == 12 && d.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// Removes the restart files an earlier run left in `dir` (only the names the run loop
+/// writes; copies under other names stay); returns how many.
+fn clear_restart_files(dir: &std::path::Path) -> Result<usize> {
+    let mut removed = 0;
+    for e in std::fs::read_dir(dir)
+        .with_context(|| format!("{}: cannot list", dir.display()))?
+        .flatten()
+    {
+        if is_restart_file(&e.file_name().to_string_lossy()) {
+            std::fs::remove_file(e.path())
+                .with_context(|| format!("{}: cannot remove", e.path().display()))?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
+}
+
 /// Runs a case to its end time, writing VTK and restart files on their schedules. On SIGINT
 /// or SIGTERM it finishes the step, writes a restart file and the summary, and returns
 /// [`Interrupted`] as the error.
 pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
     crate::signals::install().context("cannot install the SIGINT/SIGTERM handlers")?;
     let mut sim = prepare(paths, cfg)?;
+    let resumed = cfg.restart.from.is_some();
+    // half a step: output times of two runs of the case agree to far better than that
+    let tol = 0.5 * sim.dt;
     let vtk_dir = paths.case_dir.join(&cfg.output.dir);
-    let mut vtk = match cfg.output.interval {
-        Some(_) => Some(VtkWriter::new(&vtk_dir)?),
-        None => None,
+    // a fresh run clears the series an earlier run left (the names foamdem writes, nothing
+    // else); a resumed one keeps the entries before its start and appends
+    let mut vtk = match (cfg.output.interval, resumed) {
+        (None, _) => None,
+        (Some(_), false) => {
+            let (w, removed) = VtkWriter::fresh(&vtk_dir)?;
+            if removed > 0 {
+                eprintln!(
+                    "removed {removed} VTK files of an earlier run from {}",
+                    vtk_dir.display()
+                );
+            }
+            Some(w)
+        }
+        (Some(_), true) => Some(VtkWriter::resume(&vtk_dir, sim.time, tol)?),
     };
     let restart_dir = paths
         .case_dir
@@ -104,6 +148,15 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
                 restart_dir.display()
             )
         })?;
+        if !resumed {
+            let removed = clear_restart_files(&restart_dir)?;
+            if removed > 0 {
+                eprintln!(
+                    "removed {removed} restart files of an earlier run from {}",
+                    restart_dir.display()
+                );
+            }
+        }
     }
     let end_step = sim.step + sim.steps_to_end();
     let steps_of = |iv: f64| ((iv / sim.dt).round() as u64).max(1);
@@ -122,12 +175,21 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
     // (the header written whole, then a line appended per output: a stopped run keeps every
     // line written)
     let loads_path = paths.case_dir.join("post").join("wall_loads.csv");
-    let mut loads = match out_every.is_some() && !sim.walls.is_empty() {
-        true => Some(LineLog::create(
-            &loads_path,
-            &format!("time{}\n", walls::load_columns(&sim.walls)),
-        )?),
-        false => None,
+    // (a resumed run keeps the lines up to its start and appends)
+    let loads_header = format!("time{}\n", walls::load_columns(&sim.walls));
+    let mut loads = match (out_every.is_some() && !sim.walls.is_empty(), resumed) {
+        (false, _) => None,
+        (true, false) => Some(LineLog::create(&loads_path, &loads_header)?),
+        (true, true) => {
+            let until = sim.time + tol;
+            let (log, _) = LineLog::resume(&loads_path, &loads_header, |line| {
+                line.split(',')
+                    .next()
+                    .and_then(|t| t.trim().parse::<f64>().ok())
+                    .is_some_and(|t| t < until)
+            })?;
+            Some(log)
+        }
     };
     sim.take_wall_loads();
     let mut prog = Progress::new(cfg.output.progress_seconds, sim.step);

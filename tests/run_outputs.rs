@@ -131,3 +131,142 @@ fn a_killed_run_leaves_no_truncated_file() {
     }
     assert!(checked > 24, "{checked} files checked");
 }
+
+/// The names in a case's folder `sub`, sorted (temporaries included).
+fn names(dir: &Path, sub: &str) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir.join(sub))
+        .map(|d| {
+            d.flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+fn run_ok(dir: &Path) -> String {
+    let out = Command::new(foamdem())
+        .arg("run")
+        .arg(dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{err}");
+    err
+}
+
+/// A case with VTK output every `out` seconds and restart files every `rst`, to `end`.
+fn series_case(end: f64, out: f64, restart: &str) -> String {
+    case_json(end, restart).replace(
+        r#""threads": 1,"#,
+        &format!(r#""threads": 1, "output": {{ "interval": {out} }},"#),
+    )
+}
+
+#[test]
+fn a_rerun_replaces_the_earlier_runs_outputs() {
+    // 0.004 s with outputs every 0.0005 s and restarts every 0.001 s, then again with
+    // outputs every 0.001 s and restarts every 0.002 s: only the second run's files remain
+    let dir = case_dir("rerun", &series_case(0.004, 0.0005, r#""interval": 0.001"#));
+    run_ok(&dir);
+    assert_eq!(names(&dir, "VTK").len(), 2 * 9 + 2);
+    assert_eq!(names(&dir, "restart").len(), 4);
+    // a copy under another name is the user's and stays
+    std::fs::copy(
+        dir.join("restart/restart_000000001000.bin"),
+        dir.join("restart/keep.bin"),
+    )
+    .unwrap();
+    std::fs::write(dir.join("VTK/notes.txt"), "mine").unwrap();
+    std::fs::write(
+        dir.join("DEM/dem.json"),
+        series_case(0.004, 0.001, r#""interval": 0.002"#),
+    )
+    .unwrap();
+    let err = run_ok(&dir);
+    assert!(
+        err.contains("removed 20 VTK files of an earlier run"),
+        "{err}"
+    );
+    let vtk = names(&dir, "VTK");
+    let rst = names(&dir, "restart");
+    let pvd = std::fs::read_to_string(dir.join("VTK/particles.pvd")).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    let mut want: Vec<String> = (0..5)
+        .flat_map(|k| [format!("particles_{k:06}.vtu"), format!("walls_{k:06}.vtu")])
+        .collect();
+    want.extend(["notes.txt", "particles.pvd", "walls.pvd"].map(String::from));
+    want.sort();
+    assert_eq!(vtk, want);
+    assert_eq!(
+        rst,
+        [
+            "keep.bin",
+            "restart_000000001000.bin",
+            "restart_000000002000.bin"
+        ]
+    );
+    assert_eq!(pvd.matches("<DataSet").count(), 5);
+}
+
+#[test]
+fn a_resume_continues_the_series_and_the_wall_loads() {
+    // straight to 0.004 s; against 0.002 s then resumed to 0.004 s; and resumed from the
+    // earlier restart file (0.001 s) to 0.003 s after the longer run
+    let straight = case_dir(
+        "series-straight",
+        &series_case(0.004, 0.0005, r#""interval": 0.001"#),
+    );
+    run_ok(&straight);
+    let split = case_dir(
+        "series-split",
+        &series_case(0.002, 0.0005, r#""interval": 0.001"#),
+    );
+    run_ok(&split);
+    let resume = |dir: &Path, end: f64, from: &str| {
+        std::fs::write(
+            dir.join("DEM/dem.json"),
+            series_case(
+                end,
+                0.0005,
+                &format!(r#""interval": 0.001, "from": "restart/{from}""#),
+            ),
+        )
+        .unwrap();
+        run_ok(dir)
+    };
+    resume(&split, 0.004, "restart_000000001000.bin");
+    let read = |d: &Path, f: &str| std::fs::read_to_string(d.join(f)).unwrap();
+    let same_series = read(&straight, "VTK/particles.pvd") == read(&split, "VTK/particles.pvd")
+        && read(&straight, "VTK/walls.pvd") == read(&split, "VTK/walls.pvd");
+    let loads = (
+        read(&straight, "post/wall_loads.csv"),
+        read(&split, "post/wall_loads.csv"),
+    );
+    let vtk = (names(&straight, "VTK"), names(&split, "VTK"));
+    // from the earlier restart file to 0.003 s: the series and loads end there
+    resume(&split, 0.003, "restart_000000000500.bin");
+    let short_pvd = read(&split, "VTK/particles.pvd");
+    let short_loads = read(&split, "post/wall_loads.csv");
+    let short_vtk = names(&split, "VTK");
+    std::fs::remove_dir_all(&straight).ok();
+    std::fs::remove_dir_all(&split).ok();
+    assert!(
+        same_series,
+        "the resumed series differs from the uninterrupted run's"
+    );
+    assert_eq!(loads.0.lines().count(), 1 + 8);
+    assert_eq!(loads.0, loads.1, "wall loads of the resumed run");
+    assert_eq!(vtk.0, vtk.1);
+    assert_eq!(short_pvd.matches("<DataSet").count(), 7, "{short_pvd}");
+    assert!(
+        short_pvd.contains("particles_000006.vtu") && !short_pvd.contains("particles_000007.vtu")
+    );
+    assert_eq!(short_vtk.len(), 2 * 7 + 2, "{short_vtk:?}");
+    let lines: Vec<&str> = short_loads.lines().collect();
+    assert_eq!(lines.len(), 1 + 6, "{short_loads}");
+    // the kept lines are the longer run's own (the first three, to 0.0015 s), bit for bit
+    let straight_lines: Vec<&str> = loads.0.lines().collect();
+    assert_eq!(lines[..4], straight_lines[..4]);
+}

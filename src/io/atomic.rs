@@ -73,6 +73,29 @@ impl LineLog {
         Self::append(path)
     }
 
+    /// Continues `path` for a resumed run: keeps its lines that `keep` accepts (after the
+    /// header, which must be `header`, else the file starts again from `header`), rewritten
+    /// atomically, and appends from there. Returns the log and the lines dropped.
+    pub fn resume(
+        path: &Path,
+        header: &str,
+        keep: impl Fn(&str) -> bool,
+    ) -> Result<(LineLog, usize)> {
+        let old = std::fs::read_to_string(path).unwrap_or_default();
+        let mut text = String::from(header);
+        let mut dropped = 0;
+        if let Some(rest) = old.strip_prefix(header) {
+            for line in rest.split_inclusive('\n') {
+                if line.ends_with('\n') && keep(line) {
+                    text += line;
+                } else {
+                    dropped += 1;
+                }
+            }
+        }
+        Ok((Self::create(path, &text)?, dropped))
+    }
+
     /// Opens `path` to append lines to it.
     pub fn append(path: &Path) -> Result<LineLog> {
         let file = std::fs::OpenOptions::new()

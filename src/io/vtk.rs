@@ -88,7 +88,57 @@ pub(crate) fn pvd_text<'a>(entries: impl Iterator<Item = (f64, &'a str)>) -> Str
     s
 }
 
+/// Whether `name` is one a run's VTK series writes: `particles_NNNNNN.vtu`,
+/// `walls_NNNNNN.vtu`, `particles.pvd`, `walls.pvd`, or a temporary of one (`.tmpPID.<name>`).
+pub fn is_series_file(name: &str) -> bool {
+    let name = match name.strip_prefix(".tmp") {
+        Some(rest) => match rest.split_once('.') {
+            Some((pid, n)) if pid.bytes().all(|b| b.is_ascii_digit()) => n,
+            _ => return false,
+        },
+        None => name,
+    };
+    if name == "particles.pvd" || name == "walls.pvd" {
+        return true;
+    }
+    ["particles_", "walls_"].iter().any(|p| {
+        name.strip_prefix(p)
+            .and_then(|r| r.strip_suffix(".vtu"))
+            .is_some_and(|d| d.len() >= 6 && d.bytes().all(|b| b.is_ascii_digit()))
+    })
+}
+
+/// The (time, file) entries of a `.pvd` series file; none if it does not exist.
+pub fn read_pvd(path: &Path) -> Result<Vec<(f64, String)>> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(e).with_context(|| format!("{}: cannot read", path.display())),
+    };
+    let attr = |line: &str, key: &str| -> Option<String> {
+        let at = line.find(&format!("{key}=\""))? + key.len() + 2;
+        Some(line[at..].split('"').next()?.to_string())
+    };
+    let mut out = Vec::new();
+    for (k, line) in text.lines().enumerate() {
+        if !line.contains("<DataSet") {
+            continue;
+        }
+        let t = attr(line, "timestep").and_then(|t| t.parse::<f64>().ok());
+        match (t, attr(line, "file")) {
+            (Some(t), Some(f)) => out.push((t, f)),
+            _ => anyhow::bail!(
+                "{}: line {}: a DataSet without a timestep or file",
+                path.display(),
+                k + 1
+            ),
+        }
+    }
+    Ok(out)
+}
+
 impl VtkWriter {
+    /// An empty series in `dir` (created if needed); files already there are left alone.
     pub fn new(dir: &Path) -> Result<VtkWriter> {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create the VTK folder", dir.display()))?;
@@ -96,6 +146,50 @@ impl VtkWriter {
             dir: dir.to_path_buf(),
             entries: Vec::new(),
         })
+    }
+
+    /// The series of a fresh run: the files an earlier run's series left in `dir` (only the
+    /// names `is_series_file` matches) are removed first. Returns the writer and the count
+    /// removed.
+    pub fn fresh(dir: &Path) -> Result<(VtkWriter, usize)> {
+        let w = Self::new(dir)?;
+        let mut removed = 0;
+        for e in std::fs::read_dir(dir)
+            .with_context(|| format!("{}: cannot list", dir.display()))?
+            .flatten()
+        {
+            if is_series_file(&e.file_name().to_string_lossy()) {
+                std::fs::remove_file(e.path())
+                    .with_context(|| format!("{}: cannot remove", e.path().display()))?;
+                removed += 1;
+            }
+        }
+        Ok((w, removed))
+    }
+
+    /// The series of a run resumed at `time`: the entries of `particles.pvd` and `walls.pvd`
+    /// before `time - tol` are kept (the run appends to them), the files of later entries
+    /// (a longer earlier run's) are removed.
+    pub fn resume(dir: &Path, time: f64, tol: f64) -> Result<VtkWriter> {
+        let mut w = Self::new(dir)?;
+        let parts = read_pvd(&dir.join("particles.pvd"))?;
+        let walls = read_pvd(&dir.join("walls.pvd"))?;
+        for (t, f) in parts.iter().chain(&walls) {
+            if *t >= time - tol && is_series_file(f) {
+                let _ = std::fs::remove_file(dir.join(f));
+            }
+        }
+        for (t, pn) in parts {
+            if t < time - tol {
+                let wn = walls
+                    .iter()
+                    .find(|(tw, _)| *tw == t)
+                    .map(|(_, f)| f.clone())
+                    .unwrap_or_else(|| pn.replacen("particles_", "walls_", 1));
+                w.entries.push((t, pn, wn));
+            }
+        }
+        Ok(w)
     }
 
     /// Particles and walls at one output time; the `.pvd` files are rewritten each time so a
