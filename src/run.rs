@@ -2,6 +2,7 @@
 
 use crate::dem::sim::Simulation;
 use crate::dem::walls;
+use crate::io::atomic::LineLog;
 use crate::io::config::{CasePaths, Config};
 use crate::io::progress::Progress;
 use crate::io::restart;
@@ -16,6 +17,38 @@ pub struct RunSummary {
     pub removed: u64,
     pub wall_seconds: f64,
     pub particle_steps_per_second: f64,
+}
+
+/// A run stopped by SIGINT or SIGTERM after writing its restart file and summary; `foamdem`
+/// exits with 128 + `signal` (130, 143).
+#[derive(Debug, Clone)]
+pub struct Interrupted {
+    pub signal: i32,
+    pub step: u64,
+    pub time: f64,
+    pub restart: std::path::PathBuf,
+}
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(
+            f,
+            "interrupted by {} at step {}, t = {:.6e} s; restart written to {}",
+            crate::signals::name(self.signal),
+            self.step,
+            self.time,
+            self.restart.display()
+        )
+    }
+}
+
+impl std::error::Error for Interrupted {}
+
+impl Interrupted {
+    /// The exit status of a process stopped so (the shells' 128 + signal).
+    pub fn exit_code(&self) -> i32 {
+        128 + self.signal
+    }
 }
 
 /// Builds the run of a case: fresh, or resumed from `restart.from`.
@@ -33,7 +66,7 @@ pub fn prepare(paths: &CasePaths, cfg: &Config) -> Result<Simulation> {
         Some(f) => {
             let mut sim = limits_sim;
             let path = paths.case_dir.join(f);
-            restart::read(&mut sim, &path).context(file)?;
+            restart::read_accepting(&mut sim, &path, &cfg.restart.accept_changes).context(file)?;
             eprintln!(
                 "resumed from {} at step {} (t = {:.6e} s)",
                 path.display(),
@@ -50,13 +83,60 @@ pub fn prepare(paths: &CasePaths, cfg: &Config) -> Result<Simulation> {
     }
 }
 
-/// Runs a case to its end time, writing VTK and restart files on their schedules.
+/// Whether `name` is one the run loop gives restart files (`restart_` and 12 digits, `.bin`)
+/// or a temporary of one.
+fn is_restart_file(name: &str) -> bool {
+    let name = name
+        .strip_prefix('.')
+        .and_then(|n| n.split_once(".tmp").map(|(n, _)| n))
+        .unwrap_or(name);
+    name.strip_prefix("restart_")
+        .and_then(|r| r.strip_suffix(".bin"))
+        .is_some_and(|d| d.len() == 12 && d.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// Removes the restart files an earlier run left in `dir` (only the names the run loop
+/// writes; copies under other names stay); returns how many.
+fn clear_restart_files(dir: &std::path::Path) -> Result<usize> {
+    let mut removed = 0;
+    for e in std::fs::read_dir(dir)
+        .with_context(|| format!("{}: cannot list", dir.display()))?
+        .flatten()
+    {
+        if is_restart_file(&e.file_name().to_string_lossy()) {
+            std::fs::remove_file(e.path())
+                .with_context(|| format!("{}: cannot remove", e.path().display()))?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
+}
+
+/// Runs a case to its end time, writing VTK and restart files on their schedules. On SIGINT
+/// or SIGTERM it finishes the step, writes a restart file and the summary, and returns
+/// [`Interrupted`] as the error.
 pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
+    crate::signals::install().context("cannot install the SIGINT/SIGTERM handlers")?;
     let mut sim = prepare(paths, cfg)?;
+    let resumed = cfg.restart.from.is_some();
+    // half a step: output times of two runs of the case agree to far better than that
+    let tol = 0.5 * sim.dt;
     let vtk_dir = paths.case_dir.join(&cfg.output.dir);
-    let mut vtk = match cfg.output.interval {
-        Some(_) => Some(VtkWriter::new(&vtk_dir)?),
-        None => None,
+    // a fresh run clears the series an earlier run left (the names foamdem writes, nothing
+    // else); a resumed one keeps the entries before its start and appends
+    let mut vtk = match (cfg.output.interval, resumed) {
+        (None, _) => None,
+        (Some(_), false) => {
+            let (w, removed) = VtkWriter::fresh(&vtk_dir)?;
+            if removed > 0 {
+                eprintln!(
+                    "removed {removed} VTK files of an earlier run from {}",
+                    vtk_dir.display()
+                );
+            }
+            Some(w)
+        }
+        (Some(_), true) => Some(VtkWriter::resume(&vtk_dir, sim.time, tol)?),
     };
     let restart_dir = paths
         .case_dir
@@ -68,6 +148,15 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
                 restart_dir.display()
             )
         })?;
+        if !resumed {
+            let removed = clear_restart_files(&restart_dir)?;
+            if removed > 0 {
+                eprintln!(
+                    "removed {removed} restart files of an earlier run from {}",
+                    restart_dir.display()
+                );
+            }
+        }
     }
     let end_step = sim.step + sim.steps_to_end();
     let steps_of = |iv: f64| ((iv / sim.dt).round() as u64).max(1);
@@ -83,25 +172,43 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
     }
     // post/wall_loads.csv, a line per output: the mean force of the particles on each wall
     // since the previous line (what load cells under the walls would read)
-    let mut loads = (out_every.is_some() && !sim.walls.is_empty())
-        .then(|| format!("time{}\n", walls::load_columns(&sim.walls)));
+    // (the header written whole, then a line appended per output: a stopped run keeps every
+    // line written)
     let loads_path = paths.case_dir.join("post").join("wall_loads.csv");
-    if loads.is_some() {
-        let dir = paths.case_dir.join("post");
-        std::fs::create_dir_all(&dir)
-            .with_context(|| format!("{}: cannot create", dir.display()))?;
-    }
+    // (a resumed run keeps the lines up to its start and appends)
+    let loads_header = format!("time{}\n", walls::load_columns(&sim.walls));
+    let mut loads = match (out_every.is_some() && !sim.walls.is_empty(), resumed) {
+        (false, _) => None,
+        (true, false) => Some(LineLog::create(&loads_path, &loads_header)?),
+        (true, true) => {
+            let until = sim.time + tol;
+            let (log, _) = LineLog::resume(&loads_path, &loads_header, |line| {
+                line.split(',')
+                    .next()
+                    .and_then(|t| t.trim().parse::<f64>().ok())
+                    .is_some_and(|t| t < until)
+            })?;
+            Some(log)
+        }
+    };
     sim.take_wall_loads();
     let mut prog = Progress::new(cfg.output.progress_seconds, sim.step);
     let start_step = sim.step;
-    while sim.step < end_step {
-        // run up to the next event, in chunks short enough for progress lines
-        let mut next = end_step.min(sim.step + 200);
+    // steps per call of `advance`: at most 200, and about 50 ms of work, so progress lines
+    // and a stop request are seen soon (how a run is cut into calls changes no result)
+    let mut chunk = 1u64;
+    let mut stop = crate::signals::requested();
+    while sim.step < end_step && stop.is_none() {
+        // run up to the next event
+        let mut next = end_step.min(sim.step + chunk);
         for e in [out_every, rst_every].into_iter().flatten() {
             next = next.min((sim.step / e + 1) * e);
         }
         let n = next - sim.step;
+        let t0 = std::time::Instant::now();
         sim.advance(n)?;
+        let per_step = t0.elapsed().as_secs_f64() / n as f64;
+        chunk = ((0.05 / per_step.max(1e-9)) as u64).clamp(1, 200);
         prog.add(n, sim.particles.len());
         if let (Some(v), Some(e)) = (vtk.as_mut(), out_every) {
             if sim.step % e == 0 {
@@ -111,12 +218,10 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
                 out_index += 1;
             }
         }
-        if let (Some(text), Some(e)) = (loads.as_mut(), out_every) {
+        if let (Some(log), Some(e)) = (loads.as_mut(), out_every) {
             if sim.step % e == 0 {
                 let values = walls::load_values(&sim.take_wall_loads());
-                *text += &format!("{:.9e}{values}\n", sim.time);
-                std::fs::write(&loads_path, text.as_bytes())
-                    .with_context(|| format!("{}: cannot write", loads_path.display()))?;
+                log.line(&format!("{:.9e}{values}\n", sim.time))?;
             }
         }
         if let Some(e) = rst_every {
@@ -130,8 +235,28 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
             }
         }
         prog.report(sim.step, end_step, sim.time, sim.particles.len(), false);
+        stop = crate::signals::requested();
     }
     prog.report(sim.step, end_step, sim.time, sim.particles.len(), true);
+    let interrupted = match stop {
+        Some(signal) => {
+            let path = restart_dir.join(format!("restart_{:012}.bin", sim.step));
+            std::fs::create_dir_all(&restart_dir).with_context(|| {
+                format!(
+                    "{}: cannot create the restart folder",
+                    restart_dir.display()
+                )
+            })?;
+            restart::write(&sim, &path)?;
+            Some(Interrupted {
+                signal,
+                step: sim.step,
+                time: sim.time,
+                restart: path,
+            })
+        }
+        None => None,
+    };
     let summary = RunSummary {
         steps: sim.step - start_step,
         particles: sim.particles.len(),
@@ -140,9 +265,13 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
         particle_steps_per_second: prog.rate(),
     };
     eprintln!(
-        "finished: {} steps, {} particles, {} removed for leaving the domain, {} neighbour builds, {:.3e} particle-steps/s",
+        "{}: {} steps, {} particles, {} removed for leaving the domain, {} neighbour builds, {:.3e} particle-steps/s",
+        if interrupted.is_some() { "stopped" } else { "finished" },
         summary.steps, summary.particles, summary.removed, sim.nbr.builds, summary.particle_steps_per_second
     );
     eprint!("{}", sim.timers.table());
-    Ok(summary)
+    match interrupted {
+        Some(i) => Err(i.into()),
+        None => Ok(summary),
+    }
 }
