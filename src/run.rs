@@ -101,8 +101,19 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
             next = next.min((sim.step / e + 1) * e);
         }
         let n = next - sim.step;
-        sim.advance(n)?;
+        if let Err(e) = sim.advance(n) {
+            // a guard stopped the run: what was computed is written as a last output first
+            if let (true, Some(v)) = (e.is::<crate::dem::guards::Stop>(), vtk.as_mut()) {
+                v.write(out_index, sim.time, &sim.particles, &sim.walls, bounds)?;
+                eprintln!(
+                    "wrote the state at the stop as output {out_index} (t = {:.6e} s)",
+                    sim.time
+                );
+            }
+            return Err(e);
+        }
         prog.add(n, sim.particles.len());
+        prog.set_lost(sim.removed, sim.guards.lost_where());
         if let (Some(v), Some(e)) = (vtk.as_mut(), out_every) {
             if sim.step % e == 0 {
                 let t0 = std::time::Instant::now();

@@ -42,6 +42,7 @@ pub fn setup(cfg: &Config) -> Result<Setup> {
         skin: cfg.neighbours.skin,
         limits,
         threads: cfg.threads,
+        guards: cfg.guards.clone(),
     })
 }
 

@@ -65,6 +65,9 @@ pub struct Config {
     /// Coupling to OpenFOAM; without it the case runs DEM alone.
     #[serde(default)]
     pub coupling: Option<CouplingSpec>,
+    /// Limits of the run-time guards (accepted overlap, lost-particle fraction).
+    #[serde(default)]
+    pub guards: crate::dem::guards::GuardSpec,
 }
 
 /// The `coupling` section: how particles and fluid exchange.
@@ -205,6 +208,7 @@ impl Config {
                 );
             }
         }
+        self.guards.validate("guards")?;
         if self.materials.is_empty() {
             bail!("at `materials`: empty: expected at least one material");
         }

@@ -357,7 +357,8 @@ pub(crate) fn all_forces<C: ContactLaw, R: RollingLaw>(
                         drift,
                         r0,
                     );
-                    far |= drift && have_x0 && d2 > lim2;
+                    // a non-finite position fails the comparison too: the build's guards see it
+                    far |= drift && have_x0 && !(d2 <= lim2);
                 }
             };
         }

@@ -545,6 +545,10 @@ impl Inserter {
                     .map(|k| ((hi[k] - lo[k]) / spacing).floor().max(0.0) as usize)
                     .collect();
                 let limit = count.unwrap_or(usize::MAX);
+                // sites taken by particles already present (an earlier insertion) are skipped,
+                // as a pack skips them: no insertion places a particle into another
+                let grid = grid_with_existing(parts, &region, r);
+                let mut taken = 0usize;
                 let mut placed = 0;
                 'outer: for kz in 0..n[2] {
                     for ky in 0..n[1] {
@@ -560,6 +564,10 @@ impl Inserter {
                             if placed >= limit {
                                 break 'outer;
                             }
+                            if grid.overlaps(&p, r) {
+                                taken += 1;
+                                continue;
+                            }
                             parts.push(
                                 p,
                                 v,
@@ -573,13 +581,19 @@ impl Inserter {
                         }
                     }
                 }
+                if placed == 0 && taken > 0 {
+                    bail!("insertion[{index}]: every one of the {taken} sites of the lattice overlaps particles already present (an earlier insertion into the same region?): expected a region apart from them");
+                }
                 if placed == 0 {
                     bail!("insertion[{index}]: the lattice of spacing {spacing:e} m has no site in its region: expected a region larger than the spacing");
                 }
                 if let Some(c) = count {
                     if placed < c {
-                        bail!("insertion[{index}]: the lattice holds only {placed} sites of the {c} asked for: expected a smaller spacing or a larger region");
+                        bail!("insertion[{index}]: the lattice holds only {placed} free sites of the {c} asked for ({taken} overlap particles already present): expected a smaller spacing or a larger region");
                     }
+                }
+                if taken > 0 {
+                    eprintln!("warning: insertion[{index}]: {taken} of the lattice's sites overlap particles already present and stay empty; {placed} placed");
                 }
                 Ok(placed)
             }

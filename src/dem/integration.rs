@@ -200,7 +200,8 @@ pub fn kick_drift(
                     &mut x[k], &mut v[k], &mut w[k], &f[k], &t[k], im[k], ii[k], h, drag, i, j, 1,
                     true, r0,
                 );
-                far |= have_x0 && d2 > lim2;
+                // a non-finite position fails the comparison too: the build's guards see it
+                far |= have_x0 && !(d2 <= lim2);
             }
             far
         })

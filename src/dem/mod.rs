@@ -7,7 +7,8 @@
 //! `rolling_laws!`),
 //! `walls/` (one file per shape, registered in `wall_shapes!`; the particle-wall contact list),
 //! `neighbours` (cells, Verlet list, reorder), `insertion`, `materials`, `timestep` (limits),
-//! `sim` (a run's state and how it is built from a `Setup`), `spec` (what model specs share).
+//! `guards` (run-time checks: non-finite state, step length, lost particles, deep
+//! overlaps), `sim` (a run's state and how it is built from a `Setup`), `spec` (what model specs share).
 //!
 //! May import: std, nalgebra, rayon, serde (each model's input spec is declared beside it),
 //! anyhow, the crate's timers. Never the coupling or the case schema: outside forces come in as
@@ -15,6 +16,7 @@
 
 pub mod contact;
 pub mod forces;
+pub mod guards;
 pub mod insertion;
 pub mod integration;
 pub mod materials;

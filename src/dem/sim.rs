@@ -4,6 +4,7 @@
 //!
 //! May import: the rest of `dem`; never `coupling` or the case schema (`case`).
 
+use crate::dem::guards::{GuardSpec, Guards, STEP_FRACTION};
 use crate::dem::insertion::{Inserter, Template};
 use crate::dem::integration::ImplicitDrag;
 use crate::dem::materials::MaterialTable;
@@ -58,6 +59,8 @@ pub struct Setup {
     pub limits: StepLimits,
     /// Worker threads (None: as many as the process may use).
     pub threads: Option<usize>,
+    /// The run-time guards' limits.
+    pub guards: GuardSpec,
 }
 
 /// The state of a DEM run.
@@ -92,6 +95,11 @@ pub struct Simulation {
     pub(crate) wall_load_steps: u64,
     /// Every insertion has finished (derived from the inserters, not saved).
     pub(crate) inserted_all: bool,
+    /// The run-time guards (`guards.rs`) and what they counted.
+    pub guards: Guards,
+    /// Drift since the last build that triggers the next one [m]: half the skin, or less
+    /// when the step-length guard's limit (`STEP_FRACTION` of the smallest radius) is shorter.
+    pub(crate) rebuild_distance: f64,
     pool: Option<Arc<rayon::ThreadPool>>,
 }
 
@@ -114,9 +122,17 @@ impl Simulation {
             skin,
             limits,
             threads,
+            guards,
         } = setup;
         let n_walls = walls.len();
         let rmax = templates.iter().map(|t| t.max_radius()).fold(0.0, f64::max);
+        let rmin = templates
+            .iter()
+            .map(|t| t.min_radius())
+            .fold(f64::INFINITY, f64::min);
+        let guards = Guards::new(&guards, &domain, &walls);
+        let skin_abs = skin * 2.0 * rmax.max(1e-300);
+        let rebuild_distance = (0.5 * skin_abs).min(STEP_FRACTION * rmin);
         // Always an own pool (default size: rayon's, i.e. the CPUs this process may use), so the
         // time loop runs on one of its workers: a loop on a thread outside the pool would sleep
         // and be woken at every parallel step, and so would the workers between them.
@@ -136,7 +152,7 @@ impl Simulation {
             walls,
             templates,
             inserters,
-            nbr: NeighbourList::new(skin * 2.0 * rmax.max(1e-300), rolling.has_history()),
+            nbr: NeighbourList::new(skin_abs, rolling.has_history()),
             wall_contacts: WallContacts::new(rolling.has_history()),
             contact,
             rolling,
@@ -150,6 +166,8 @@ impl Simulation {
             wall_load_sum: vec![V3::zeros(); n_walls],
             wall_load_steps: 0,
             inserted_all: false,
+            guards,
+            rebuild_distance,
             pool,
         };
         if fresh {
@@ -162,6 +180,8 @@ impl Simulation {
     /// neighbour list and forces.
     pub fn start(&mut self) -> Result<()> {
         self.insert_due()?;
+        // the first build checks the start's overlaps, whatever placed the particles
+        self.guards.overlaps_due = true;
         self.in_pool(|s| s.refresh_forces())
     }
 

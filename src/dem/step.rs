@@ -13,6 +13,7 @@
 
 use crate::dem::contact::{ContactLaw, RollingLaw};
 use crate::dem::forces::{all_forces, After, ForceEnv};
+use crate::dem::guards::{self, Stop};
 use crate::dem::integration::kick_drift;
 use crate::dem::sim::{with_models, Simulation};
 use anyhow::Result;
@@ -56,7 +57,7 @@ impl Simulation {
         // The opening half kick and drift of the first step; every later one rides with the
         // force evaluation of the step before (the same operations in the same order as two
         // passes); the last step of a call only closes, so the state between calls is complete.
-        let (dt, lim2) = (self.dt, 0.25 * self.nbr.skin * self.nbr.skin);
+        let (dt, lim2) = (self.dt, self.rebuild_distance * self.rebuild_distance);
         let drag = self.external.and_then(|e| e.implicit_drag);
         let mut moved = self.timers.time(INTEGRATION, || {
             kick_drift(&mut self.particles, dt, drag, &self.nbr.x0, lim2)
@@ -64,7 +65,21 @@ impl Simulation {
         for s in 0..n {
             moved = self.step_once(law, roll, moved, s + 1 == n)?;
         }
-        Ok(())
+        // the state handed out is finite (a last step's kick is seen by no build)
+        match guards::first_non_finite(&self.particles) {
+            Some(i) => Err(self.stop(guards::non_finite_message(&self.particles, &self.nbr, i))),
+            None => Ok(()),
+        }
+    }
+
+    /// A guard's stop at the current step.
+    pub(crate) fn stop(&self, reason: String) -> anyhow::Error {
+        Stop {
+            step: self.step,
+            time: self.time,
+            reason,
+        }
+        .into()
     }
 
     /// One time step, stage by stage; `moved`: the last drift took some particle more than
@@ -80,7 +95,7 @@ impl Simulation {
         self.walls_move();
         let inserted = self.insertion()?;
         self.neighbours(inserted > 0 || moved)?;
-        let lim2 = 0.25 * self.nbr.skin * self.nbr.skin;
+        let lim2 = self.rebuild_distance * self.rebuild_distance;
         let then = if last {
             After::HalfKick
         } else {
@@ -138,14 +153,31 @@ impl Simulation {
         }
         // a bed built from many insertions should not pay for them every step after
         self.inserted_all = self.inserters.iter().all(|ins| ins.done);
+        if n > 0 {
+            self.guards.overlaps_due = true;
+        }
         Ok(n)
     }
 
     /// The neighbour build (sorting the particles by cell), then the wall-contact list at the
     /// same positions, its springs carried by (particle, element).
     pub(crate) fn rebuild(&mut self) -> Result<()> {
+        // the guards' pass before the build removes what left (and anything non-finite)
+        let scan = guards::scan(&self.particles, &self.domain, self.dt);
+        if let Some(i) = scan.non_finite {
+            return Err(self.stop(guards::non_finite_message(&self.particles, &self.nbr, i)));
+        }
+        if let Some((i, ratio)) = scan.too_fast {
+            return Err(self.stop(guards::too_fast_message(&self.particles, i, ratio, self.dt)));
+        }
         let (removed, order) = self.nbr.build(&mut self.particles, &self.domain)?;
         self.removed += removed as u64;
+        for (l, n) in self.guards.lost_by_face.iter_mut().zip(scan.leaving) {
+            *l += n;
+        }
+        if removed > 0 {
+            self.check_lost()?;
+        }
         self.wall_contacts.rebuild(
             Some(&order),
             &self.nbr.x0,
@@ -153,7 +185,36 @@ impl Simulation {
             &self.walls,
             self.nbr.skin,
         );
+        if self.guards.overlaps_due {
+            self.guards.overlaps_due = false;
+            let lim = self.guards.accepted_overlap;
+            let deep = guards::deep_overlaps(&self.particles, &self.nbr, &self.domain, lim);
+            if !deep.is_empty() {
+                return Err(self.stop(guards::overlap_message(&self.particles, &deep, lim)));
+            }
+        }
         Ok(())
+    }
+
+    /// The lost-particle guard: more left than the case allows.
+    fn check_lost(&self) -> Result<()> {
+        let Some(frac) = self.guards.lost_fraction else {
+            return Ok(());
+        };
+        let total = self.particles.len() as u64 + self.removed;
+        if (self.removed as f64) <= frac * total as f64 {
+            return Ok(());
+        }
+        let why = if self.guards.closed {
+            "the domain is closed (every face a wall): particles passed through the walls; reduce dt or the speeds (see the time-step warnings), or allow a fraction with `guards.lost_fraction`"
+        } else {
+            "more than `guards.lost_fraction` allows"
+        };
+        Err(self.stop(format!(
+            "{} of {total} particles have left the domain ({}), allowed fraction {frac}: {why}",
+            self.removed,
+            self.guards.lost_where()
+        )))
     }
 
     /// Stages 4 and 5: body, external, wall and pair forces at the current state, then what

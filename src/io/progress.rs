@@ -1,4 +1,5 @@
-//! Progress of a long run: step, simulated time, particles, particle-steps per second, ETA.
+//! Progress of a long run: step, simulated time, particles (and those lost, by face),
+//! particle-steps per second, ETA.
 //! A live line on a terminal, plain lines every few seconds otherwise.
 
 use std::io::{IsTerminal, Write};
@@ -11,6 +12,9 @@ pub struct Progress {
     every: f64,
     start_step: u64,
     particle_steps: f64,
+    /// Particles that left the domain, and through which faces.
+    lost: u64,
+    lost_where: String,
 }
 
 /// h:mm:ss
@@ -29,12 +33,20 @@ impl Progress {
             every: every_seconds,
             start_step,
             particle_steps: 0.0,
+            lost: 0,
+            lost_where: String::new(),
         }
     }
 
     /// Accounts for `steps` steps of `n` particles.
     pub fn add(&mut self, steps: u64, n: usize) {
         self.particle_steps += steps as f64 * n as f64;
+    }
+
+    /// The particles lost so far (`Simulation::removed`) and where, for the next line.
+    pub fn set_lost(&mut self, lost: u64, lost_where: String) {
+        self.lost = lost;
+        self.lost_where = lost_where;
     }
 
     /// Particle-steps per second so far.
@@ -62,8 +74,13 @@ impl Progress {
         let done = (step - self.start_step) as f64;
         let left = end_step.saturating_sub(step) as f64;
         let eta = if done > 0.0 { el * left / done } else { 0.0 };
+        let lost = match (self.lost, self.lost_where.is_empty()) {
+            (0, _) => String::new(),
+            (l, true) => format!(" (lost {l})"),
+            (l, false) => format!(" (lost {l}: {})", self.lost_where),
+        };
         let line = format!(
-            "step {step}/{end_step}  t = {time:.4e} s  particles {n}  {:.3e} particle-steps/s  elapsed {}  ETA {}",
+            "step {step}/{end_step}  t = {time:.4e} s  particles {n}{lost}  {:.3e} particle-steps/s  elapsed {}  ETA {}",
             self.rate(),
             hms(el),
             hms(eta)

@@ -1,0 +1,297 @@
+//! Run-time guards: a run that goes wrong stops with a message instead of reporting success.
+//!
+//! Checked at every neighbour build (a pass over the particles that costs far less than the
+//! build itself) and at the end of every `advance` call:
+//! ```text
+//! finite:        x, v, w, F of every particle finite
+//! step length:   |v| dt <= STEP_FRACTION r            (each particle, its own radius)
+//! lost:          removed <= lost_fraction (removed + present)
+//! overlap:       (r_i + r_j - |x_i - x_j|) / min(r_i, r_j) <= accepted_overlap
+//!                (at the start and after each insertion, minimum image)
+//! ```
+//! Why the build is often enough: the skin check rebuilds the lists at the step after some
+//! particle drifted further than `rebuild_distance` since the last build, and that distance is
+//! at most `STEP_FRACTION r_min`; so a particle whose step is longer than the limit is seen at
+//! the next step. A non-finite position fails the skin comparison (`!(d2 <= lim2)`), so it
+//! triggers a build too. A particle moving less than half its radius per step cannot cross a
+//! wall in one step; a contact resolved that coarsely blows up within a few steps, and the
+//! guard stops it there.
+//!
+//! May import: `dem::particles`, `dem::neighbours`, `dem::walls`, serde.
+
+use crate::dem::neighbours::{Domain, NeighbourList};
+use crate::dem::particles::{Particles, V3};
+use crate::dem::walls::{Shape, Wall};
+use serde::Deserialize;
+
+/// Largest displacement per step, as a fraction of the particle's radius.
+pub const STEP_FRACTION: f64 = 0.5;
+
+/// The `guards` section of the case.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GuardSpec {
+    /// Largest particle-particle overlap accepted at the start and after an insertion, as a
+    /// fraction of the smaller radius (default 0.05).
+    #[serde(default = "default_accepted_overlap")]
+    pub accepted_overlap: f64,
+    /// Largest fraction of the particles that may leave the domain before the run stops with
+    /// an error (default: 0 in a closed domain, whose every non-periodic face is a plane wall;
+    /// no limit in an open one, where leaving is outflow).
+    #[serde(default)]
+    pub lost_fraction: Option<f64>,
+}
+
+impl Default for GuardSpec {
+    fn default() -> Self {
+        GuardSpec {
+            accepted_overlap: default_accepted_overlap(),
+            lost_fraction: None,
+        }
+    }
+}
+
+fn default_accepted_overlap() -> f64 {
+    0.05
+}
+
+impl GuardSpec {
+    /// Checks the fields (`path`: the section's JSON path).
+    pub fn validate(&self, path: &str) -> anyhow::Result<()> {
+        if !(self.accepted_overlap.is_finite() && self.accepted_overlap >= 0.0) {
+            anyhow::bail!(
+                "at `{path}.accepted_overlap`: {}: expected a fraction of the radius >= 0",
+                self.accepted_overlap
+            );
+        }
+        if let Some(f) = self.lost_fraction {
+            if !(0.0..=1.0).contains(&f) {
+                anyhow::bail!("at `{path}.lost_fraction`: {f}: expected a fraction in [0, 1]");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A guard stopped the run: what `Simulation::advance` (and `start`) return when a check
+/// fails; the run loop writes what was computed, then reports it (downcast an
+/// `anyhow::Error` to tell it from other errors).
+#[derive(Debug, Clone)]
+pub struct Stop {
+    pub step: u64,
+    pub time: f64,
+    pub reason: String,
+}
+
+impl std::fmt::Display for Stop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.step == 0 {
+            write!(f, "refused at the start: {}", self.reason)
+        } else {
+            write!(
+                f,
+                "stopped at step {} (t = {:.6e} s): {}",
+                self.step, self.time, self.reason
+            )
+        }
+    }
+}
+
+impl std::error::Error for Stop {}
+
+/// The six faces of the domain box, in the order of `Guards::lost_by_face`.
+pub const FACES: [&str; 6] = ["x-min", "x-max", "y-min", "y-max", "z-min", "z-max"];
+
+/// The guards of a run, resolved against its domain and walls.
+#[derive(Debug, Clone)]
+pub struct Guards {
+    pub accepted_overlap: f64,
+    /// Largest fraction that may leave (None: no limit).
+    pub lost_fraction: Option<f64>,
+    /// Every non-periodic face of the domain is a plane wall.
+    pub closed: bool,
+    /// Particles removed through each face (`FACES`) in this process.
+    pub lost_by_face: [u64; 6],
+    /// The next build checks overlaps (particles were inserted).
+    pub overlaps_due: bool,
+}
+
+impl Guards {
+    pub fn new(spec: &GuardSpec, dom: &Domain, walls: &[Wall]) -> Guards {
+        let closed = closed_domain(dom, walls);
+        Guards {
+            accepted_overlap: spec.accepted_overlap,
+            lost_fraction: spec.lost_fraction.or(if closed { Some(0.0) } else { None }),
+            closed,
+            lost_by_face: [0; 6],
+            overlaps_due: false,
+        }
+    }
+
+    /// "12 through z-min, 3 through x-max" (empty when nothing was lost).
+    pub fn lost_where(&self) -> String {
+        let parts: Vec<String> = self
+            .lost_by_face
+            .iter()
+            .zip(FACES)
+            .filter(|(n, _)| **n > 0)
+            .map(|(n, f)| format!("{n} through {f}"))
+            .collect();
+        parts.join(", ")
+    }
+}
+
+/// True when every non-periodic face of the box carries a plane wall facing into the domain
+/// (normal along the face's inward axis).
+pub fn closed_domain(dom: &Domain, walls: &[Wall]) -> bool {
+    (0..3).all(|k| {
+        dom.periodic[k]
+            || [1.0, -1.0].iter().all(|s| {
+                walls.iter().any(|w| match &w.shape {
+                    Shape::Plane(p) => {
+                        let n = p.normal / p.normal.norm();
+                        (n[k] * s - 1.0).abs() < 1e-9
+                    }
+                    _ => false,
+                })
+            })
+    })
+}
+
+/// The face (index into `FACES`) a position outside the box left through.
+pub fn face_left(dom: &Domain, x: &V3) -> Option<usize> {
+    (0..3).find_map(|k| {
+        if dom.periodic[k] {
+            None
+        } else if x[k] < dom.min[k] {
+            Some(2 * k)
+        } else if x[k] > dom.max[k] {
+            Some(2 * k + 1)
+        } else {
+            None
+        }
+    })
+}
+
+/// Is every component finite.
+#[inline(always)]
+fn finite(v: &V3) -> bool {
+    v.iter().all(|c| c.is_finite())
+}
+
+/// What one pass over the particles found (before a neighbour build).
+#[derive(Debug, Default)]
+pub struct Scan {
+    /// First particle with a non-finite position, velocity, spin or force.
+    pub non_finite: Option<usize>,
+    /// The particle of largest |v| dt / r, if that exceeds `STEP_FRACTION`, and the ratio.
+    pub too_fast: Option<(usize, f64)>,
+    /// Particles outside the box by face (those the build will remove).
+    pub leaving: [u64; 6],
+}
+
+/// One pass over the particles: finiteness, step length, faces of those outside.
+pub fn scan(p: &Particles, dom: &Domain, dt: f64) -> Scan {
+    let mut s = Scan::default();
+    let mut worst = STEP_FRACTION * STEP_FRACTION;
+    for i in 0..p.len() {
+        if s.non_finite.is_none()
+            && !(finite(&p.x[i]) && finite(&p.v[i]) && finite(&p.w[i]) && finite(&p.f[i]))
+        {
+            s.non_finite = Some(i);
+        }
+        let r = p.radius[i];
+        let q = p.v[i].norm_squared() * (dt * dt) / (r * r);
+        if q > worst {
+            worst = q;
+            s.too_fast = Some((i, q.sqrt()));
+        }
+        if let Some(k) = face_left(dom, &p.x[i]) {
+            s.leaving[k] += 1;
+        }
+    }
+    s
+}
+
+/// First particle with a non-finite position, velocity, spin or force.
+pub fn first_non_finite(p: &Particles) -> Option<usize> {
+    (0..p.len())
+        .find(|&i| !(finite(&p.x[i]) && finite(&p.v[i]) && finite(&p.w[i]) && finite(&p.f[i])))
+}
+
+/// The message for a non-finite particle i: its id and last state (and where it was at the
+/// last neighbour build, the last position known good).
+pub fn non_finite_message(p: &Particles, nbr: &NeighbourList, i: usize) -> String {
+    let at_build = nbr
+        .x0
+        .get(i)
+        .map(|x| format!("; at the last neighbour build it was at {}", fmt_v(x)))
+        .unwrap_or_default();
+    format!(
+        "particle {} has a non-finite state: x = {} m, v = {} m/s, w = {} rad/s, F = {} N (radius {:e} m){at_build}. Usually two particles lie (almost) on top of each other, or dt is far too large for the contact stiffness: check the insertions and dt",
+        p.id[i],
+        fmt_v(&p.x[i]),
+        fmt_v(&p.v[i]),
+        fmt_v(&p.w[i]),
+        fmt_v(&p.f[i]),
+        p.radius[i]
+    )
+}
+
+/// The message for a particle moving `ratio` radii per step.
+pub fn too_fast_message(p: &Particles, i: usize, ratio: f64, dt: f64) -> String {
+    let speed = p.v[i].norm();
+    let r = p.radius[i];
+    format!(
+        "particle {} moves {:.3e} m per step (speed {speed:.3e} m/s, dt = {dt:.4e} s), {ratio:.3} of its radius {r:e} m, above the limit {STEP_FRACTION}: particles this fast pass through walls and each other. Reduce dt below {:.3e} s, or the speed that drives them (insertion velocity, wall motion, gravity, fluid); a velocity growing over a run means the contacts are not resolved (dt against the Rayleigh and Hertz times)",
+        p.id[i],
+        speed * dt,
+        STEP_FRACTION * r / speed.max(1e-300)
+    )
+}
+
+/// The listed pairs overlapping by more than `limit` of the smaller radius: (i, j, fraction),
+/// deepest first.
+pub fn deep_overlaps(
+    p: &Particles,
+    nbr: &NeighbourList,
+    dom: &Domain,
+    limit: f64,
+) -> Vec<(usize, usize, f64)> {
+    let mut out = Vec::new();
+    for pr in &nbr.pairs {
+        let (i, j) = (pr[0] as usize, pr[1] as usize);
+        let (ri, rj) = (p.radius[i], p.radius[j]);
+        let dist = dom.delta(&p.x[i], &p.x[j]).norm();
+        let frac = (ri + rj - dist) / ri.min(rj);
+        if frac > limit {
+            out.push((i, j, frac));
+        }
+    }
+    out.sort_by(|a, b| b.2.total_cmp(&a.2));
+    out
+}
+
+/// The message for deep overlaps found.
+pub fn overlap_message(p: &Particles, deep: &[(usize, usize, f64)], limit: f64) -> String {
+    let list: Vec<String> = deep
+        .iter()
+        .take(5)
+        .map(|&(i, j, f)| {
+            format!(
+                "particles {} and {} overlap by {:.3} of the smaller radius",
+                p.id[i], p.id[j], f
+            )
+        })
+        .collect();
+    format!(
+        "{} pairs overlap by more than {limit} of the smaller radius ({}{}): insertions must not place particles into others (two insertions into one region?); if the overlaps are meant, raise `guards.accepted_overlap`",
+        deep.len(),
+        list.join("; "),
+        if deep.len() > 5 { "; ..." } else { "" }
+    )
+}
+
+fn fmt_v(v: &V3) -> String {
+    format!("({:e}, {:e}, {:e})", v[0], v[1], v[2])
+}
