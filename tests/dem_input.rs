@@ -193,3 +193,80 @@ fn check_reports_limits_without_running() {
     assert!(!dir.join("VTK").exists());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn text_after_the_object_is_rejected() {
+    // a second object that would set a negative dt must not pass unread
+    let json = format!("{GOOD}\n{{ \"dt\": -1 }}\n");
+    expect_error(
+        "trailing",
+        &json,
+        &["text after the JSON object", "line 17 column 1"],
+    );
+}
+
+#[test]
+fn a_byte_order_mark_is_accepted() {
+    let dir = case_with("bom", &format!("\u{feff}{GOOD}"));
+    let out = Command::new(env!("CARGO_BIN_EXE_foamdem"))
+        .arg("check")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let s = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{s}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(s.contains("particles: about 50"), "{s}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn errors_inside_tagged_objects_name_the_field() {
+    // serde's internally tagged enums buffer the object and lose the path below it
+    let json = GOOD.replace(r#""count": 50"#, r#""count": -5"#);
+    expect_error(
+        "count",
+        &json,
+        &["at `insertion[0].count`", "-5", "expected usize"],
+    );
+    let json = GOOD.replace(r#""min": [0, 0, 0.001]"#, r#""min": [0, 0, "a"]"#);
+    expect_error(
+        "region-min",
+        &json,
+        &["at `insertion[0].region.min[2]`", "\"a\"", "expected f64"],
+    );
+    let json = GOOD.replace(r#""normal": [0, 0, 1]"#, r#""normal": [0, 1]"#);
+    expect_error(
+        "wall-normal",
+        &json,
+        &["at `walls[0].normal`", "expected an array of length 3"],
+    );
+    let json = GOOD.replace(r#""type": "box""#, r#""type": "sphere""#);
+    expect_error(
+        "region-type",
+        &json,
+        &[
+            "at `insertion[0].region.type`",
+            "unknown variant `sphere`",
+            "`box`",
+        ],
+    );
+    let json = GOOD.replace(r#""type": "pack", "#, "");
+    expect_error(
+        "no-type",
+        &json,
+        &["at `insertion[0]`", "missing field `type`"],
+    );
+    let json = GOOD.replace(
+        r#""model": "hertzMindlin""#,
+        r#""model": "hertzMindlin", "stiff": 1"#,
+    );
+    expect_error(
+        "contact",
+        &json,
+        &["at `contact.stiff`", "unknown field `stiff`"],
+    );
+}

@@ -20,6 +20,7 @@ pub use crate::dem::insertion::{
 };
 pub use crate::dem::materials::{Material, PairOverride};
 pub use crate::dem::neighbours::NeighbourSpec;
+use crate::dem::spec::{join_path, split_marked_path};
 pub use crate::dem::spec::{non_negative, positive, restitution, Axis, Vec3};
 pub use crate::dem::walls::{CylinderSide, CylinderSpec, PlaneSpec, WallSpec};
 
@@ -184,10 +185,24 @@ impl Config {
 
     /// Parses and validates; `origin` names the file in error messages.
     pub fn parse(text: &str, origin: &str) -> Result<Config> {
+        // a UTF-8 byte-order mark (some Windows editors write one) is not JSON, but harmless
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let de = &mut serde_json::Deserializer::from_str(text);
-        let cfg: Config = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            anyhow!("{origin}: at `{path}`: {}", e.inner())
+        let cfg: Config = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
+            let msg = e.inner().to_string();
+            // errors below a tagged object (`{"type": ...}`) carry the rest of their path
+            let (below, msg) = split_marked_path(&msg);
+            let path = join_path(&e.path().to_string(), below);
+            let path = if path.is_empty() { ".".into() } else { path };
+            anyhow!("{origin}: at `{path}`: {msg}")
+        })?;
+        // what follows the object (a second object, a stray brace) would be silently ignored
+        de.end().map_err(|e| {
+            anyhow!(
+                "{origin}: text after the JSON object at line {} column {}: expected the file to end after the object's closing `}}`",
+                e.line(),
+                e.column()
+            )
         })?;
         cfg.validate().map_err(|e| anyhow!("{origin}: {e}"))?;
         Ok(cfg)

@@ -40,7 +40,7 @@ fn default_points_per_diameter() -> usize {
 
 /// The voidage model as configured in the case, chosen by `"model"`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(tag = "model", deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub enum VoidageModel {
     /// `centre`: w = 1 for the cell containing the particle centre, so Vp_c = sum of V_i over
     /// the particles centred in c.
@@ -72,6 +72,9 @@ pub enum VoidageModel {
         points_per_diameter: usize,
     },
 }
+
+// `{"model": ...}` whose errors keep the path of the bad field
+crate::internally_tagged!(VoidageModel, "model");
 
 impl VoidageModel {
     /// The model's floor on alpha.

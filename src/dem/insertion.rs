@@ -49,7 +49,7 @@ pub enum SizeSpec {
 
 /// A size distribution.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(tag = "type", rename_all = "camelCase", deny_unknown_fields)]
+#[serde(remote = "Self", rename_all = "camelCase", deny_unknown_fields)]
 pub enum Distribution {
     /// Radius uniform in [min, max].
     Uniform { min: f64, max: f64 },
@@ -64,7 +64,7 @@ pub enum Distribution {
 
 /// An insertion region.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(tag = "type", rename_all = "camelCase", deny_unknown_fields)]
+#[serde(remote = "Self", rename_all = "camelCase", deny_unknown_fields)]
 pub enum Region {
     Box {
         min: Vec3,
@@ -81,7 +81,7 @@ pub enum Region {
 
 /// An insertion command of the case.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(tag = "type", rename_all = "camelCase", deny_unknown_fields)]
+#[serde(remote = "Self", rename_all = "camelCase", deny_unknown_fields)]
 pub enum Insertion {
     /// Random non-overlapping packing at t = 0 of a count or a solid volume fraction.
     Pack {
@@ -123,6 +123,11 @@ pub enum Insertion {
         seed: u64,
     },
 }
+
+// `{"type": ...}` objects whose errors keep the path of the bad field
+crate::internally_tagged!(Distribution, "type");
+crate::internally_tagged!(Region, "type");
+crate::internally_tagged!(Insertion, "type");
 
 /// The largest insertion speed of the commands [m/s] (0 without any).
 pub fn max_speed(specs: &[Insertion]) -> f64 {

@@ -114,11 +114,13 @@ macro_rules! force_models {
 
         /// One entry of the case's `forces` list, chosen by `"model"`.
         #[derive(Debug, Clone, PartialEq, Deserialize)]
-        #[serde(tag = "model", deny_unknown_fields)]
+        #[serde(remote = "Self", deny_unknown_fields)]
         pub enum ForceModel {
             $( $(#[$dmeta])* #[serde(rename = $dname)] $dvar {}, )*
             $( $(#[$ometa])* #[serde(rename = $oname)] $ovar { $( $(#[$fmeta])* $field: $fty, )* }, )*
         }
+
+        crate::internally_tagged!(ForceModel, "model");
 
         impl ForceModel {
             /// The name the case uses for this model.

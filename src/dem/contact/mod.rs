@@ -49,10 +49,11 @@ macro_rules! contact_laws {
     ($d:tt $($(#[$doc:meta])* $v:ident($module:ident :: $law:ident, $spec:ident) = $json:literal;)*) => {
         /// The normal/tangential contact law of the case.
         #[derive(Debug, Clone, serde::Deserialize)]
-        #[serde(tag = "model", deny_unknown_fields)]
+        #[serde(remote = "Self", deny_unknown_fields)]
         pub enum ContactSpec {
             $($(#[$doc])* #[serde(rename = $json)] $v($module::$spec),)*
         }
+        crate::internally_tagged!(ContactSpec, "model");
 
         /// The contact law of a run, matched once per call of `Simulation::advance`.
         #[derive(Debug, Clone, Copy)]

@@ -81,10 +81,11 @@ macro_rules! wall_shapes {
     ($($(#[$doc:meta])* $v:ident($module:ident :: $shape:ident, $spec:ident) = $json:literal;)*) => {
         /// A wall of the case.
         #[derive(Debug, Clone, serde::Deserialize)]
-        #[serde(tag = "type", deny_unknown_fields)]
+        #[serde(remote = "Self", deny_unknown_fields)]
         pub enum WallSpec {
             $($(#[$doc])* #[serde(rename = $json)] $v($module::$spec),)*
         }
+        crate::internally_tagged!(WallSpec, "type");
 
         /// The shape of a wall.
         #[derive(Debug, Clone)]

@@ -22,10 +22,11 @@ macro_rules! rolling_laws {
     ($d:tt $($(#[$doc:meta])* $v:ident($module:ident :: $law:ident, $spec:ident) = $json:literal;)*) => {
         /// Rolling resistance of the case.
         #[derive(Debug, Clone, Deserialize)]
-        #[serde(tag = "model", deny_unknown_fields)]
+        #[serde(remote = "Self", deny_unknown_fields)]
         pub enum RollingSpec {
             $($(#[$doc])* #[serde(rename = $json)] $v($spec),)*
         }
+        crate::internally_tagged!(RollingSpec, "model");
 
         /// The rolling law of a run.
         #[derive(Debug, Clone, Copy)]
