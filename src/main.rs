@@ -178,7 +178,7 @@ fn check(case: PathBuf) -> Result<()> {
             println!("{l}");
         }
     }
-    for w in lim.warnings() {
+    for w in cfg.warnings().into_iter().chain(lim.warnings()) {
         println!("warning: {w}");
     }
     if let Some(msg) = lim.refuse(cfg.accept_large_dt) {

@@ -270,3 +270,116 @@ fn errors_inside_tagged_objects_name_the_field() {
         &["at `contact.stiff`", "unknown field `stiff`"],
     );
 }
+
+/// Runs `foamdem check` on a case: exit code, stdout and stderr together.
+fn check(dir: &Path) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_foamdem"))
+        .arg("check")
+        .arg(dir)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        ),
+    )
+}
+
+#[test]
+fn values_accepted_before_but_wrong_are_refused_with_the_bound() {
+    let json = GOOD.replace(
+        r#""templates""#,
+        r#""pair_overrides": [ { "materials": ["glass", "glass"], "rolling_friction": -0.1 } ],
+  "templates""#,
+    );
+    expect_error(
+        "override-rolling",
+        &json,
+        &[
+            "at `pair_overrides[0].rolling_friction`",
+            "-0.1",
+            "expected a rolling friction coefficient in [0, 1]",
+        ],
+    );
+    let json = GOOD.replace(
+        r#""interval": 1e-5"#,
+        r#""interval": 1e-5, "progress_seconds": 0"#,
+    );
+    expect_error(
+        "progress",
+        &json,
+        &[
+            "at `output.progress_seconds`",
+            "0",
+            "expected a positive number",
+        ],
+    );
+    let json = GOOD.replace(r#""friction": 0.5"#, r#""friction": 1e6"#);
+    expect_error(
+        "friction",
+        &json,
+        &[
+            "at `materials.glass.friction`",
+            "1000000",
+            "expected a Coulomb friction coefficient in [0, 10]",
+        ],
+    );
+    let json = GOOD.replace(r#""dt": 2e-6"#, r#""gravity": [0, 0, -1e9], "dt": 2e-6"#);
+    expect_error(
+        "gravity",
+        &json,
+        &["at `gravity`", "1e9", "at most 1e4 m/s^2"],
+    );
+    let json = GOOD.replace(
+        r#""dt": 2e-6"#,
+        r#""coupling": { "coupling_time": 1e-4, "voidage": { "model": "centre" },
+    "forces": { "modelType": "B", "forces": [ { "model": "DiFelice" }, { "model": "buoyancy" } ] },
+    "averaging": { "kslMax": -1 } },
+  "dt": 2e-6"#,
+    );
+    expect_error(
+        "kslmax",
+        &json,
+        &[
+            "at `coupling.averaging`",
+            "kslMax = -1",
+            "expected a finite upper limit > 0",
+        ],
+    );
+}
+
+#[test]
+fn walls_facing_out_of_the_domain_or_cutting_an_insertion_region_are_refused() {
+    let json = GOOD.replace(r#""normal": [0, 0, 1]"#, r#""normal": [0, 0, -1]"#);
+    expect_error(
+        "wall-out",
+        &json,
+        &[
+            "at `walls[0]`",
+            "faces out of the domain",
+            "every particle would start behind it",
+        ],
+    );
+    let json = GOOD.replace(r#""point": [0, 0, 0]"#, r#""point": [0, 0, 0.01]"#);
+    expect_error(
+        "wall-cuts",
+        &json,
+        &["at `insertion[0].region`", "walls[0]", "behind the wall"],
+    );
+}
+
+#[test]
+fn a_wall_outside_the_domain_is_a_warning() {
+    let json = GOOD.replace(r#""point": [0, 0, 0]"#, r#""point": [0, 0, -0.01]"#);
+    let dir = case_with("wall-outside", &json);
+    let (code, out) = check(&dir);
+    assert_eq!(code, 0, "{out}");
+    assert!(
+        out.contains("warning: at `walls[0]`: lies outside the domain"),
+        "{out}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

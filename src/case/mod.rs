@@ -80,6 +80,75 @@ pub struct CouplingSpec {
     pub averaging: crate::coupling::averaging::AveragingConfig,
 }
 
+/// The largest accepted |gravity| [m/s^2] (see `validate`).
+const MAX_GRAVITY: f64 = 1e4;
+
+/// A Coulomb friction coefficient in [0, 10]: measured sliding friction of solids lies below
+/// about 1.5 (clean metals in vacuum reach a few); above 10 the Coulomb limit is never reached.
+fn friction(path: &str, mu: f64) -> Result<()> {
+    if (0.0..=10.0).contains(&mu) {
+        Ok(())
+    } else {
+        bail!(
+            "at `{path}`: {mu}: expected a Coulomb friction coefficient in [0, 10] (measured \
+             values lie below about 1.5; above 10 the sliding limit is never reached)"
+        )
+    }
+}
+
+/// A rolling friction coefficient in [0, 1]: negative values inject energy; the resisting
+/// torque mu_r R F_n above R F_n would exceed what tips a sphere over a step of its radius.
+fn rolling_friction(path: &str, mu: f64) -> Result<()> {
+    if (0.0..=1.0).contains(&mu) {
+        Ok(())
+    } else {
+        bail!(
+            "at `{path}`: {mu}: expected a rolling friction coefficient in [0, 1] (a negative \
+             one injects energy; measured values lie below about 0.3)"
+        )
+    }
+}
+
+/// The least and largest signed distance from a plane wall of the corners of the box
+/// [lo, hi] (positive on the particles' side) [m].
+fn plane_extent(pl: &PlaneSpec, lo: Vec3, hi: Vec3) -> (f64, f64) {
+    let n = pl.normal;
+    let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    let mut ext = (f64::INFINITY, f64::NEG_INFINITY);
+    for c in 0..8 {
+        let x = [0, 1, 2].map(|k| if c >> k & 1 == 0 { lo[k] } else { hi[k] });
+        let d = (0..3).map(|k| (x[k] - pl.point[k]) * n[k]).sum::<f64>() / len;
+        ext = (ext.0.min(d), ext.1.max(d));
+    }
+    ext
+}
+
+/// Axis-aligned bounds of a cylinder wall.
+fn cylinder_bounds(c: &CylinderSpec) -> (Vec3, Vec3) {
+    region_bounds(&Region::Cylinder {
+        axis: c.axis,
+        centre: c.centre,
+        radius: c.radius,
+        min: c.min,
+        max: c.max,
+    })
+}
+
+/// An insertion's template name and region.
+fn insertion_parts(ins: &Insertion) -> (&str, &Region) {
+    match ins {
+        Insertion::Pack {
+            template, region, ..
+        }
+        | Insertion::Lattice {
+            template, region, ..
+        }
+        | Insertion::Rate {
+            template, region, ..
+        } => (template, region),
+    }
+}
+
 fn default_gravity() -> Vec3 {
     [0.0, 0.0, -9.81]
 }
@@ -233,8 +302,8 @@ impl Config {
                 );
             }
             restitution(&format!("{p}.restitution"), m.restitution)?;
-            non_negative(&format!("{p}.friction"), m.friction)?;
-            non_negative(&format!("{p}.rolling_friction"), m.rolling_friction)?;
+            friction(&format!("{p}.friction"), m.friction)?;
+            rolling_friction(&format!("{p}.rolling_friction"), m.rolling_friction)?;
             if let Some(rho) = m.density {
                 positive(&format!("{p}.density"), rho)?;
             }
@@ -247,7 +316,10 @@ impl Config {
                 restitution(&format!("pair_overrides[{i}].restitution"), e)?;
             }
             if let Some(mu) = o.friction {
-                non_negative(&format!("pair_overrides[{i}].friction"), mu)?;
+                friction(&format!("pair_overrides[{i}].friction"), mu)?;
+            }
+            if let Some(mu) = o.rolling_friction {
+                rolling_friction(&format!("pair_overrides[{i}].rolling_friction"), mu)?;
             }
         }
         if self.templates.is_empty() && !self.insertion.is_empty() {
@@ -304,17 +376,7 @@ impl Config {
         }
         for (i, ins) in self.insertion.iter().enumerate() {
             let p = format!("insertion[{i}]");
-            let (template, region) = match ins {
-                Insertion::Pack {
-                    template, region, ..
-                }
-                | Insertion::Lattice {
-                    template, region, ..
-                }
-                | Insertion::Rate {
-                    template, region, ..
-                } => (template, region),
-            };
+            let (template, region) = insertion_parts(ins);
             if !self.templates.contains_key(template) {
                 bail!(
                     "at `{p}.template`: \"{template}\" is not defined: expected one of [{}] from `templates`",
@@ -360,13 +422,24 @@ impl Config {
             let p = format!("walls[{i}]");
             self.material_exists(&format!("{p}.material"), w.common().material)?;
             w.validate(&p)?;
+            self.check_wall_sides(i, w)?;
         }
         self.contact.validate()?;
         if let Some(r) = &self.rolling {
             r.validate()?;
         }
+        let g = self.gravity;
+        let g_norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+        if !(g_norm <= MAX_GRAVITY) {
+            bail!(
+                "at `gravity`: {g:?} (|g| = {g_norm:e} m/s^2): expected at most 1e4 m/s^2 \
+                 (about 1000 g; geotechnical centrifuges reach a few hundred g): a larger value \
+                 is most likely a unit mistake"
+            );
+        }
         positive("dt", self.dt)?;
         positive("end_time", self.end_time)?;
+        positive("output.progress_seconds", self.output.progress_seconds)?;
         if let Some(v) = self.max_impact_speed {
             positive("max_impact_speed", v)?;
         }
@@ -393,11 +466,131 @@ impl Config {
             c.forces
                 .validate()
                 .map_err(|e| anyhow!("at `coupling.forces`: {e}"))?;
+            c.averaging
+                .validate()
+                .map_err(|e| anyhow!("at `coupling.averaging`: {e}"))?;
         }
         if self.threads == Some(0) {
             bail!("at `threads`: 0: expected a positive number of threads");
         }
         Ok(())
+    }
+
+    /// What is accepted but probably not meant: a wall outside the domain (no particle can
+    /// reach it before leaving the domain). Printed by `check` and `run`.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let (lo, hi) = (self.domain.min, self.domain.max);
+        for (i, w) in self.walls.iter().enumerate() {
+            let outside = match w {
+                WallSpec::Plane(pl) => {
+                    let (dmin, _) = plane_extent(pl, lo, hi);
+                    dmin > self.length_tolerance()
+                }
+                WallSpec::Cylinder(c) => {
+                    let (clo, chi) = cylinder_bounds(c);
+                    (0..3).any(|k| clo[k] > hi[k] || chi[k] < lo[k])
+                }
+            };
+            if outside {
+                out.push(format!(
+                    "at `walls[{i}]`: lies outside the domain [{lo:?}, {hi:?}]: particles leave \
+                     the domain (and are removed) before they can touch it"
+                ));
+            }
+        }
+        out
+    }
+
+    /// Lengths below this are round-off of the domain's coordinates [m].
+    fn length_tolerance(&self) -> f64 {
+        let d = &self.domain;
+        1e-9 * (0..3).map(|k| d.max[k] - d.min[k]).fold(0.0, f64::max)
+    }
+
+    /// A plane wall must have part of the domain in front of it (its normal points to the
+    /// particles' side), and no insertion region may reach behind a wall by a particle's
+    /// diameter (a particle placed there starts behind the wall and never meets it).
+    fn check_wall_sides(&self, i: usize, w: &WallSpec) -> Result<()> {
+        let (lo, hi) = (self.domain.min, self.domain.max);
+        let tol = self.length_tolerance();
+        if let WallSpec::Plane(pl) = w {
+            let (_, dmax) = plane_extent(pl, lo, hi);
+            if dmax <= tol {
+                bail!(
+                    "at `walls[{i}]`: the plane through {:?} with normal {:?} faces out of the \
+                     domain (the normal points to the side where particles live, and the whole \
+                     domain is behind it): every particle would start behind it; expected the \
+                     normal to point into the domain",
+                    pl.point,
+                    pl.normal
+                );
+            }
+        }
+        for (j, ins) in self.insertion.iter().enumerate() {
+            let (template, region) = insertion_parts(ins);
+            let d = 2.0 * self.template_max_radius(template);
+            let (rlo, rhi) = region_bounds(region);
+            let behind = match w {
+                // the deepest point of the region behind the plane (its box's corners)
+                WallSpec::Plane(pl) => -plane_extent(pl, rlo, rhi).0,
+                // how far the region reaches outside the tube the particles live in
+                WallSpec::Cylinder(c) if matches!(c.side, CylinderSide::Inside) => {
+                    let a = c.axis.index();
+                    let (u, v) = c.axis.others();
+                    let overlaps_axially = rlo[a] < c.max && rhi[a] > c.min;
+                    let reach = match region {
+                        Region::Cylinder {
+                            axis,
+                            centre,
+                            radius,
+                            ..
+                        } if *axis == c.axis => {
+                            ((centre[0] - c.centre[0]).powi(2) + (centre[1] - c.centre[1]).powi(2))
+                                .sqrt()
+                                + radius
+                        }
+                        _ => [rlo[u], rhi[u]]
+                            .iter()
+                            .flat_map(|&x| [rlo[v], rhi[v]].map(|y| (x, y)))
+                            .map(|(x, y)| {
+                                ((x - c.centre[0]).powi(2) + (y - c.centre[1]).powi(2)).sqrt()
+                            })
+                            .fold(0.0, f64::max),
+                    };
+                    if overlaps_axially {
+                        reach - c.radius
+                    } else {
+                        0.0
+                    }
+                }
+                WallSpec::Cylinder(_) => 0.0,
+            };
+            if behind > d + tol {
+                bail!(
+                    "at `insertion[{j}].region`: reaches {behind:e} m behind the wall `walls[{i}]` \
+                     (more than a particle diameter, {d:e} m): particles inserted there would start \
+                     behind the wall and never meet it; expected the region on the particles' side \
+                     of the wall"
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// The largest radius of a template [m] (0 if unknown: checked elsewhere).
+    fn template_max_radius(&self, name: &str) -> f64 {
+        let Some(t) = self.templates.get(name) else {
+            return 0.0;
+        };
+        match t.size() {
+            SizeSpec::Radius { radius } => radius,
+            SizeSpec::Distribution { distribution } => match distribution {
+                Distribution::Uniform { max, .. } => max,
+                Distribution::Normal { mean, std_dev } => mean + 3.0 * std_dev,
+                Distribution::Discrete { radii, .. } => radii.iter().cloned().fold(0.0, f64::max),
+            },
+        }
     }
 
     fn material_exists(&self, path: &str, name: &str) -> Result<()> {
