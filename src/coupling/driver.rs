@@ -37,42 +37,114 @@ use crate::dem::walls;
 use crate::io::progress::Progress;
 use crate::io::vtk::VtkWriter;
 use anyhow::{Context, Result};
+use mpi::traits::Communicator;
 use std::sync::Arc;
 use std::time::Instant;
 
-/// Runs a coupled case; any error aborts the whole MPI job with its message.
+/// Runs a coupled case; any error aborts the whole MPI job with its message. A SIGINT or
+/// SIGTERM (mpirun sends SIGTERM to both applications when it gets SIGINT or SIGTERM itself)
+/// stops the run at the next exchange: the DEM writes its restart there and tells OpenFOAM,
+/// which writes its fields at the same time; the process then exits 128 + the signal.
 pub fn run_coupled(paths: &CasePaths, cfg: &Config, spec: &CouplingSpec) -> Result<()> {
+    crate::signals::install()?;
+    let timeouts = link::LinkTimeouts::from_case(&paths.case_dir)?;
+    // MPI_Init blocks (and spins) until every process of the job has started MPI
+    let watch = link::mpi_init_watch(&timeouts);
     let universe = mpi::initialize().context("MPI was already initialised")?;
+    drop(watch);
     let world = universe.world();
-    if let Err(e) = drive(&world, paths, cfg, spec) {
-        link::abort_job(&world, &e);
+    eprintln!(
+        "coupled: the DEM side is MPI world rank {} of {}, pid {}",
+        world.rank(),
+        world.size(),
+        std::process::id()
+    );
+    // the world handshake first: OpenFOAM's shim waits for it inside MPI_Init
+    let joined = link::Link::join(&world, &timeouts).unwrap_or_else(|e| link::abort_job(&world, &e));
+    match drive(&world, joined, timeouts, paths, cfg, spec) {
+        Err(e) => link::abort_job(&world, &e),
+        Ok(End::Finished) => Ok(()),
+        Ok(End::Interrupted(code)) => {
+            drop(universe); // MPI_Finalize, after the link's disconnect
+            std::process::exit(code)
+        }
     }
-    Ok(())
+}
+
+/// How a coupled run ended.
+enum End {
+    /// OpenFOAM reached its endTime.
+    Finished,
+    /// A signal stopped it; the process exit code.
+    Interrupted(i32),
 }
 
 /// One exchange OpenFOAM asked for.
 #[derive(Debug, Clone, Copy)]
 struct Exchange {
-    /// Exchange index, 0 at the start of the run.
+    /// Exchange index, counted from the run's start (OpenFOAM's own restarts at 0 on resume).
     index: u64,
     /// Fluid time at the start of the interval [s].
     time: f64,
+    /// OpenFOAM wrote its fields at this time: the DEM writes its restart here too.
+    written: bool,
+}
+
+/// What OpenFOAM's next message asked for.
+enum Next {
+    Exchange(Exchange),
+    Stop,
+    /// OpenFOAM got `signal` on rank `rank` at `time` and has written its fields there.
+    Interrupted { signal: i32, rank: usize, time: f64 },
 }
 
 fn drive(
     world: &mpi::topology::SimpleCommunicator,
+    joined: link::Joined,
+    timeouts: link::LinkTimeouts,
     paths: &CasePaths,
     cfg: &Config,
     spec: &CouplingSpec,
-) -> Result<()> {
+) -> Result<End> {
     let t_run = Instant::now();
     let file = paths.json.display().to_string();
     let forces = force_set(&file, spec)?;
     let mut sim = crate::run::prepare(paths, cfg)?;
-    let mut c = Coupling::connect(world, paths, spec, forces, &mut sim)?;
-    let mut out = Output::new(paths, cfg, spec, &sim)?;
+    let mut c = Coupling::connect(world, joined, timeouts, paths, spec, forces, &mut sim)?;
+    let mut out = Output::new(paths, cfg, spec, &sim, &c)?;
     // every coupling step: the exchange's stages in order, then the DEM over the interval
-    while let Some(ex) = c.receive(&mut sim)? {
+    let end = loop {
+        let ex = match c.receive(&mut sim)? {
+            Next::Exchange(ex) => ex,
+            Next::Stop => break End::Finished,
+            Next::Interrupted { signal, rank, time } => {
+                let f = out.restart(&mut sim, true)?;
+                eprintln!(
+                    "\ncoupled: stopped by {} on OpenFOAM rank {rank} at t = {time:.6e} s: \
+                     OpenFOAM wrote its fields at that time, the DEM its restart {}",
+                    crate::signals::name(signal),
+                    f.map_or("(none: no restart.interval)".into(), |f| f.display().to_string())
+                );
+                break End::Interrupted(128 + signal);
+            }
+        };
+        if ex.written {
+            out.restart(&mut sim, false)?;
+        }
+        if let Some(sig) = crate::signals::requested() {
+            // at an exchange: both sides hold the state of this time
+            let f = out.restart(&mut sim, true)?;
+            c.link.send_stop(sig, ex.index)?;
+            eprintln!(
+                "\ncoupled: stopped by {} to the DEM (pid {}) at t = {:.6e} s: the DEM wrote its \
+                 restart {}, OpenFOAM writes its fields at that time",
+                crate::signals::name(sig),
+                std::process::id(),
+                ex.time,
+                f.map_or("(none: no restart.interval)".into(), |f| f.display().to_string())
+            );
+            break End::Interrupted(128 + sig);
+        }
         c.locate(&mut sim, ex.time);
         c.voidage(&mut sim)?;
         c.forces(&mut sim)?;
@@ -81,9 +153,10 @@ fn drive(
         out.output(&mut sim, &c, ex.index)?;
         let steps = c.advance(&mut sim)?;
         out.progress(&sim, steps);
-    }
-    drop(c); // disconnects from OpenFOAM, which has sent its stop
-    out.finish(&mut sim, t_run)
+    };
+    drop(c); // disconnects from OpenFOAM, which has sent its stop or had ours
+    out.finish(&mut sim, t_run)?;
+    Ok(end)
 }
 
 /// The configured fluid forces, checked before anything is built.
@@ -103,6 +176,9 @@ struct Coupling<'a> {
     /// Cell volumes as OpenFOAM computes them [m^3].
     volumes: Vec<f64>,
     dem_steps: u64,
+    /// The DEM's and OpenFOAM's times at the first exchange [s] (they may differ: a DEM
+    /// resumed from a settled bed beside a fluid starting at 0).
+    time0: (f64, f64),
     locator: Locator,
     voidage: Voidage,
     forces: ForceSet,
@@ -130,7 +206,9 @@ struct Coupling<'a> {
 impl<'a> Coupling<'a> {
     /// Connects to OpenFOAM, checks what both sides assume, and builds the models on its mesh.
     fn connect(
-        world: &mpi::topology::SimpleCommunicator,
+        _world: &mpi::topology::SimpleCommunicator,
+        joined: link::Joined,
+        timeouts: link::LinkTimeouts,
         paths: &CasePaths,
         spec: &'a CouplingSpec,
         forces: ForceSet,
@@ -140,8 +218,10 @@ impl<'a> Coupling<'a> {
         let mut dem = DemSide::new(&paths.case_dir, spec.coupling_time, sim.dt);
         dem.model = Some(pressure_model(spec.forces.model_type));
         dem.input = paths.json.clone();
+        dem.span = Some((sim.time, sim.end_time));
+        dem.timeouts = timeouts;
         let t_link = Instant::now();
-        let link = Link::connect(world, &dem)?;
+        let link = joined.hello(&dem)?;
         sim.timers.add("exchange", t_link.elapsed());
         let hs = &link.handshake;
         let n_cells = hs.n_cells();
@@ -172,6 +252,7 @@ impl<'a> Coupling<'a> {
             rho: hs.rho,
             volumes: hs.volumes.clone(),
             dem_steps: hs.dem_steps_per_coupling as u64,
+            time0: (sim.time, hs.start_time),
             sent: CouplingFields::new(n_cells),
             link,
             locator,
@@ -193,24 +274,43 @@ impl<'a> Coupling<'a> {
         })
     }
 
-    /// receive: the fluid fields for the interval that starts now, or None when OpenFOAM has
-    /// finished.
-    fn receive(&mut self, sim: &mut Simulation) -> Result<Option<Exchange>> {
+    /// receive: the fluid fields for the interval that starts now, the stop when OpenFOAM
+    /// has finished, or its interrupt.
+    fn receive(&mut self, sim: &mut Simulation) -> Result<Next> {
         let t = Instant::now();
         let step = self.link.receive(&mut self.fluid)?;
         sim.timers.add("exchange", t.elapsed());
         Ok(match step {
             Step::Stop { fluid_wall } => {
                 sim.timers.add("fluid (OpenFOAM)", fluid_wall);
-                None
+                Next::Stop
             }
-            Step::Exchange {
-                index,
+            Step::Interrupted {
+                signal,
+                rank,
                 time,
                 fluid_wall,
+                ..
             } => {
                 sim.timers.add("fluid (OpenFOAM)", fluid_wall);
-                Some(Exchange { index, time })
+                Next::Interrupted { signal, rank, time }
+            }
+            Step::Exchange {
+                time,
+                fluid_wall,
+                written,
+                ..
+            } => {
+                sim.timers.add("fluid (OpenFOAM)", fluid_wall);
+                // OpenFOAM counts its exchanges from its own start; a resumed run's continue
+                let index = ((sim.time - self.time0.0 + self.time0.1) / self.spec.coupling_time)
+                    .round()
+                    .max(0.0) as u64;
+                Next::Exchange(Exchange {
+                    index,
+                    time,
+                    written,
+                })
             }
         })
     }
@@ -386,19 +486,35 @@ impl<'a> Coupling<'a> {
 }
 
 /// What the coupled run writes: VTK on its schedule, post/dem_monitor.csv (one line per
-/// exchange, what users plot first), progress and the closing summary.
+/// exchange, what users plot first, written through at once so a killed run keeps every line
+/// up to its last exchange), restart files beside OpenFOAM's time folders, progress and the
+/// closing summary.
 struct Output {
     vtk: Option<(VtkWriter, u64)>,
     bounds: (V3, V3),
-    monitor: String,
+    monitor: std::fs::File,
     monitor_path: std::path::PathBuf,
+    line: String,
     progress: Progress,
     end_step: u64,
     t_sim0: f64,
+    /// OpenFOAM's time at the first exchange [s].
+    of_t0: f64,
+    restart_dir: std::path::PathBuf,
+    /// restart.interval [s] and the fluid time the next restart is due at [s].
+    restart_due: Option<(f64, f64)>,
+    /// The DEM's time of the last restart written [s] (not written twice at one time).
+    last_restart: Option<f64>,
 }
 
 impl Output {
-    fn new(paths: &CasePaths, cfg: &Config, spec: &CouplingSpec, sim: &Simulation) -> Result<Self> {
+    fn new(
+        paths: &CasePaths,
+        cfg: &Config,
+        spec: &CouplingSpec,
+        sim: &Simulation,
+        c: &Coupling,
+    ) -> Result<Self> {
         let vtk = match cfg.output.interval {
             Some(iv) => Some((
                 VtkWriter::new(&paths.case_dir.join(&cfg.output.dir))?,
@@ -410,18 +526,110 @@ impl Output {
         std::fs::create_dir_all(&post)
             .with_context(|| format!("{}: cannot create", post.display()))?;
         // then per wall the mean force of the particles on it over the interval before the line
-        let mut monitor = String::from("time,particles,mean_vx,mean_vy,mean_vz,mean_x,mean_y,mean_z,fluid_force_z,mean_slip_x,mean_slip_y,mean_slip_z,mean_eps");
-        monitor += &walls::load_columns(&sim.walls);
-        monitor.push('\n');
+        let mut header = String::from("time,particles,mean_vx,mean_vy,mean_vz,mean_x,mean_y,mean_z,fluid_force_z,mean_slip_x,mean_slip_y,mean_slip_z,mean_eps");
+        header += &walls::load_columns(&sim.walls);
+        header.push('\n');
+        let monitor_path = post.join("dem_monitor.csv");
+        // a resumed run keeps the earlier run's lines before its start and continues the file
+        let mut text = header.clone();
+        if cfg.restart.from.is_some() {
+            if let Ok(old) = std::fs::read_to_string(&monitor_path) {
+                if old.starts_with(&header) {
+                    for l in old[header.len()..].lines() {
+                        let t = l.split(',').next().and_then(|t| t.parse::<f64>().ok());
+                        if t.is_some_and(|t| t < sim.time - 0.5 * sim.dt) && l.matches(',').count() == header.matches(',').count() {
+                            text += l;
+                            text.push('\n');
+                        }
+                    }
+                }
+            }
+        }
+        let mut monitor = std::fs::File::create(&monitor_path)
+            .with_context(|| format!("{}: cannot write", monitor_path.display()))?;
+        use std::io::Write;
+        monitor
+            .write_all(text.as_bytes())
+            .with_context(|| format!("{}: cannot write", monitor_path.display()))?;
+        let restart_dir = paths
+            .case_dir
+            .join(cfg.restart.dir.as_deref().unwrap_or("restart"));
+        if let Some(iv) = cfg.restart.interval {
+            std::fs::create_dir_all(&restart_dir).with_context(|| {
+                format!("{}: cannot create the restart folder", restart_dir.display())
+            })?;
+            eprintln!(
+                "coupled: a DEM restart file every {iv} s of fluid time, each at a time OpenFOAM \
+                 writes its fields (system/controlDict writeInterval), into {}",
+                restart_dir.display()
+            );
+        }
+        let of_t0 = c.time0.1;
+        // the run ends at OpenFOAM's endTime, which the handshake checked against end_time
+        let of_end = c.link.handshake.end_time;
+        let end_step = sim.step + ((of_end - of_t0) / sim.dt).round().max(0.0) as u64;
         Ok(Output {
             vtk,
             bounds: (sim.domain.min, sim.domain.max),
             monitor,
-            monitor_path: post.join("dem_monitor.csv"),
+            monitor_path,
+            line: String::new(),
             progress: Progress::new(cfg.output.progress_seconds, sim.step),
-            end_step: sim.step + sim.steps_to_end(),
+            end_step,
             t_sim0: sim.time,
+            of_t0,
+            restart_dir,
+            restart_due: cfg.restart.interval.map(|iv| (iv, of_t0 + iv)),
+            last_restart: None,
         })
+    }
+
+    /// A restart file at this exchange (the DEM's state at the start of the interval), when
+    /// restart.interval is due and OpenFOAM has just written its fields, or `always` (an
+    /// interrupt); returns its path.
+    fn restart(&mut self, sim: &mut Simulation, always: bool) -> Result<Option<std::path::PathBuf>> {
+        if self.last_restart == Some(sim.time) {
+            return Ok(None);
+        }
+        let t = self.fluid_time(sim.time);
+        let due = match self.restart_due.as_mut() {
+            Some((iv, next)) => {
+                if t >= *next - 0.5 * sim.dt {
+                    while *next <= t + 0.5 * sim.dt {
+                        *next += *iv;
+                    }
+                    true
+                } else {
+                    false
+                }
+            }
+            None => false,
+        };
+        if !(due || always) {
+            return Ok(None);
+        }
+        let t = Instant::now();
+        std::fs::create_dir_all(&self.restart_dir).with_context(|| {
+            format!("{}: cannot create the restart folder", self.restart_dir.display())
+        })?;
+        let path = self
+            .restart_dir
+            .join(format!("restart_{:012}.bin", sim.step));
+        crate::io::restart::write(sim, &path)?;
+        sim.timers.add("output", t.elapsed());
+        self.last_restart = Some(sim.time);
+        eprintln!(
+            "coupled: restart {} at DEM t = {:.9e} s, beside OpenFOAM's time folder {:.9e}",
+            path.display(),
+            sim.time,
+            self.fluid_time(sim.time)
+        );
+        Ok(Some(path))
+    }
+
+    /// The fluid time matching the DEM's time `t` [s].
+    fn fluid_time(&self, t: f64) -> f64 {
+        t - self.t_sim0 + self.of_t0
     }
 
     /// output: the VTK file when due, and the monitor line of this exchange.
@@ -455,12 +663,17 @@ impl Output {
                 .sum::<V3>()
                 / n;
         let eps: f64 = c.pforces.eps.iter().sum::<f64>() / n;
-        self.monitor += &format!(
+        self.line = format!(
             "{:.9e},{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
             sim.time, p.x.len(), vm[0], vm[1], vm[2], xm[0], xm[1], xm[2], fz, slip[0], slip[1], slip[2], eps
         );
-        self.monitor += &walls::load_values(&sim.take_wall_loads());
-        self.monitor.push('\n');
+        self.line += &walls::load_values(&sim.take_wall_loads());
+        self.line.push('\n');
+        // one write per line, unbuffered: on disk (page cache) even if the process is killed
+        use std::io::Write;
+        self.monitor
+            .write_all(self.line.as_bytes())
+            .with_context(|| format!("{}: cannot write", self.monitor_path.display()))?;
         Ok(())
     }
 
@@ -477,7 +690,8 @@ impl Output {
         let n = sim.particles.len();
         self.progress
             .report(sim.step, self.end_step.max(sim.step), sim.time, n, true);
-        std::fs::write(&self.monitor_path, &self.monitor)
+        self.monitor
+            .sync_data()
             .with_context(|| format!("{}: cannot write", self.monitor_path.display()))?;
         let coupling: f64 = ["locate", "voidage", "forces", "averaging", "exchange"]
             .iter()

@@ -76,6 +76,11 @@ pub struct DemSide {
     pub model: Option<PressureModel>,
     /// The DEM's input file, named in the messages.
     pub input: PathBuf,
+    /// The DEM's simulated time now and its `end_time` [s]: the span left must equal
+    /// OpenFOAM's (startTime to endTime); None: not compared (`foamdem prescribe`).
+    pub span: Option<(f64, f64)>,
+    /// How long each wait for OpenFOAM may take.
+    pub timeouts: LinkTimeouts,
 }
 
 impl DemSide {
@@ -88,6 +93,8 @@ impl DemSide {
             protocol_version: PROTOCOL_VERSION,
             model: None,
             input: case.join("DEM").join("dem.json"),
+            span: None,
+            timeouts: LinkTimeouts::default(),
         }
     }
 }
@@ -113,6 +120,8 @@ pub struct Handshake {
     pub rho: f64,
     /// OpenFOAM's start time, s.
     pub start_time: f64,
+    /// OpenFOAM's end time, s (the coupled run ends there).
+    pub end_time: f64,
     /// Gravity in the fluid equations, m/s^2 (zero: no constant/g, and p then excludes the
     /// hydrostatic part).
     pub gravity: [f64; 3],
@@ -199,6 +208,21 @@ pub enum Step {
         time: f64,
         /// Wall time OpenFOAM spent since the previous exchange (max over its ranks).
         fluid_wall: Duration,
+        /// Whether OpenFOAM wrote its fields at this time (the DEM writes its restart then).
+        written: bool,
+    },
+    /// OpenFOAM got a signal, wrote its fields at `time` and stops; drop the link.
+    Interrupted {
+        /// The signal's number (SIGINT 2, SIGTERM 15).
+        signal: i32,
+        /// The lowest OpenFOAM rank that reported it.
+        rank: usize,
+        /// Exchange index.
+        index: u64,
+        /// OpenFOAM's time, s.
+        time: f64,
+        /// Wall time OpenFOAM spent since the previous exchange (max over its ranks).
+        fluid_wall: Duration,
     },
     /// OpenFOAM has finished; drop the link.
     Stop {
@@ -220,6 +244,7 @@ pub struct Link {
     fluid_buf: Vec<f64>,
     coupling_buf: Vec<f64>,
     awaiting_send: bool,
+    pace: Pace,
 }
 
 /// Prints `err` with its causes and aborts the whole MPI job (both applications).
@@ -228,48 +253,257 @@ pub fn abort_job(world: &SimpleCommunicator, err: &anyhow::Error) -> ! {
     world.abort(1)
 }
 
+/// How long the DEM waits for OpenFOAM before it gives up and aborts the job.
+///
+/// `constant/couplingProperties` may set `linkStartTimeout` (s, default 300: MPI start-up,
+/// the handshake, OpenFOAM reading its mesh and the first two exchanges) and `linkTimeout`
+/// (s, default 60: every later wait, raised to 10 times the longest wait seen so far, so a
+/// slow but steady run is never cut). The environment variable FOAMDEM_LINK_TIMEOUT (s)
+/// replaces both (tests, quick diagnosis). OpenFOAM's function object reads the same entries.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkTimeouts {
+    /// Limit of the waits up to and including the second exchange.
+    pub start: Duration,
+    /// Floor of the limit of every later wait.
+    pub exchange: Duration,
+    /// Where the values came from, for the messages.
+    pub source: &'static str,
+}
+
+impl Default for LinkTimeouts {
+    fn default() -> Self {
+        LinkTimeouts {
+            start: Duration::from_secs(300),
+            exchange: Duration::from_secs(60),
+            source: "defaults linkStartTimeout 300 s, linkTimeout 60 s",
+        }
+    }
+}
+
+/// Ratio of a wait's limit to the longest wait seen (after the start).
+const PACE_FACTOR: f64 = 10.0;
+
+impl LinkTimeouts {
+    /// The case's timeouts: FOAMDEM_LINK_TIMEOUT, else constant/couplingProperties, else
+    /// the defaults.
+    pub fn from_case(case_dir: &Path) -> Result<LinkTimeouts> {
+        if let Ok(v) = std::env::var("FOAMDEM_LINK_TIMEOUT") {
+            let s: f64 = v
+                .trim()
+                .parse()
+                .ok()
+                .filter(|s: &f64| *s > 0.0 && s.is_finite())
+                .ok_or_else(|| {
+                    anyhow!("FOAMDEM_LINK_TIMEOUT={v}: expected a positive number of seconds")
+                })?;
+            let d = Duration::from_secs_f64(s);
+            return Ok(LinkTimeouts {
+                start: d,
+                exchange: d,
+                source: "FOAMDEM_LINK_TIMEOUT",
+            });
+        }
+        let mut t = LinkTimeouts::default();
+        let path = case_dir.join("constant").join("couplingProperties");
+        let Ok(text) = std::fs::read_to_string(&path) else {
+            return Ok(t);
+        };
+        for (key, slot) in [
+            ("linkStartTimeout", &mut t.start),
+            ("linkTimeout", &mut t.exchange),
+        ] {
+            if let Some(v) = crate::coupling::smoothing::dict_entry(&text, key) {
+                let s: f64 = v.parse().ok().filter(|s: &f64| *s > 0.0 && s.is_finite()).ok_or_else(
+                    || anyhow!("{}: {key} {v}: expected a positive number of seconds", path.display()),
+                )?;
+                *slot = Duration::from_secs_f64(s);
+                t.source = "constant/couplingProperties linkStartTimeout, linkTimeout";
+            }
+        }
+        Ok(t)
+    }
+}
+
+/// The limit of each wait: the start limit for the first exchanges, then the larger of the
+/// floor and PACE_FACTOR times the longest wait seen.
+#[derive(Debug, Clone)]
+struct Pace {
+    timeouts: LinkTimeouts,
+    exchanges: u64,
+    longest: Duration,
+}
+
+impl Pace {
+    fn new(timeouts: LinkTimeouts) -> Self {
+        Pace {
+            timeouts,
+            exchanges: 0,
+            longest: Duration::ZERO,
+        }
+    }
+
+    fn limit(&self) -> Duration {
+        if self.exchanges < 2 {
+            self.timeouts.start
+        } else {
+            self.timeouts
+                .exchange
+                .max(self.longest.mul_f64(PACE_FACTOR))
+        }
+    }
+
+    fn waited(&mut self, d: Duration) {
+        if self.exchanges >= 2 {
+            self.longest = self.longest.max(d);
+        }
+    }
+}
+
+/// Waits for a nonblocking request without spinning a core (MPI_Test, then naps growing
+/// from 50 us to 2 ms: at most ~2 ms latency added to a wait already longer than ~40 ms).
+/// Past `limit` it prints `what` (given the time waited) and aborts the whole job: a partner
+/// frozen or deadlocked would otherwise hold this process forever, and the request's buffer
+/// must not be freed while MPI may still write it.
+fn poll(req: &mut ffi::MPI_Request, limit: Duration, what: &dyn Fn(Duration) -> String) -> ffi::MPI_Status {
+    let t0 = Instant::now();
+    let mut nap = Duration::from_micros(50);
+    loop {
+        let mut flag = 0;
+        let mut st = std::mem::MaybeUninit::<ffi::MPI_Status>::zeroed();
+        unsafe { ffi::MPI_Test(req, &mut flag, st.as_mut_ptr()) };
+        if flag != 0 {
+            return unsafe { st.assume_init() };
+        }
+        let waited = t0.elapsed();
+        if waited > limit {
+            eprintln!(
+                "\nfoamdem: error (DEM side, pid {}): {}; aborting the job",
+                std::process::id(),
+                what(waited)
+            );
+            unsafe { ffi::MPI_Abort(ffi::RSMPI_COMM_WORLD, 4) };
+            std::process::exit(4);
+        }
+        std::thread::sleep(nap);
+        if waited > Duration::from_millis(10) {
+            nap = (nap * 2).min(Duration::from_millis(2));
+        }
+    }
+}
+
+/// Elements MPI received, from a completed receive's status.
+fn count(st: &ffi::MPI_Status, datatype: ffi::MPI_Datatype) -> usize {
+    let mut n = 0;
+    unsafe { ffi::MPI_Get_count(st, datatype, &mut n) };
+    n.max(0) as usize
+}
+
+/// Receives f64 values from `rank` of `comm` with `tag`, waiting politely (see [`poll`]).
+fn recv_f64(comm: &InterCommunicator, rank: usize, tag: i32, buf: &mut [f64], limit: Duration, what: &dyn Fn(Duration) -> String) -> usize {
+    let mut req = unsafe { ffi::RSMPI_REQUEST_NULL };
+    unsafe {
+        ffi::MPI_Irecv(
+            buf.as_mut_ptr() as *mut std::ffi::c_void,
+            buf.len() as i32,
+            ffi::RSMPI_DOUBLE,
+            rank as i32,
+            tag,
+            comm.as_raw(),
+            &mut req,
+        )
+    };
+    let st = poll(&mut req, limit, what);
+    count(&st, unsafe { ffi::RSMPI_DOUBLE })
+}
+
+/// Sends raw values to `rank` of `comm` with `tag`, waiting politely (see [`poll`]).
+fn send_raw<T>(comm: &InterCommunicator, rank: usize, tag: i32, buf: &[T], datatype: ffi::MPI_Datatype, limit: Duration, what: &dyn Fn(Duration) -> String) {
+    let mut req = unsafe { ffi::RSMPI_REQUEST_NULL };
+    unsafe {
+        ffi::MPI_Isend(
+            buf.as_ptr() as *const std::ffi::c_void,
+            buf.len() as i32,
+            datatype,
+            rank as i32,
+            tag,
+            comm.as_raw(),
+            &mut req,
+        )
+    };
+    poll(&mut req, limit, what);
+}
+
+/// What a wait for OpenFOAM was for, with the limit and where it was set.
+fn waiting_for(msg: &str, waited: Duration, limit: Duration, source: &str) -> String {
+    format!(
+        "no answer from the OpenFOAM side for {:.1} s while waiting for {msg} (limit {:.1} s, \
+         from {source}); OpenFOAM is stopped, frozen or deadlocked",
+        waited.as_secs_f64(),
+        limit.as_secs_f64()
+    )
+}
+
+/// Ends the process unless dropped within `timeout`: for the MPI calls that cannot be
+/// polled (MPI_Init, the world handshake's collectives), which block forever when the other
+/// application never starts MPI. Exiting without MPI_Finalize makes mpirun end the job.
+pub struct Watchdog(Arc<AtomicBool>);
+
+impl Watchdog {
+    /// Starts the watchdog; on expiry it prints `what` and the time waited, and exits 3.
+    pub fn start(timeout: Duration, source: &'static str, what: String) -> Watchdog {
+        let done = Arc::new(AtomicBool::new(false));
+        let flag = done.clone();
+        std::thread::spawn(move || {
+            let t0 = Instant::now();
+            while t0.elapsed() < timeout {
+                if flag.load(Ordering::Acquire) {
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            eprintln!(
+                "\nfoamdem: error (DEM side, pid {}): {what}: still waiting after {:.1} s (limit \
+                 from {source}); ending the job",
+                std::process::id(),
+                t0.elapsed().as_secs_f64()
+            );
+            std::process::exit(3);
+        });
+        Watchdog(done)
+    }
+}
+
+impl Drop for Watchdog {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Release);
+    }
+}
+
+/// The message of a watchdog around MPI_Init: the other application has not started MPI.
+pub fn mpi_init_watch(timeouts: &LinkTimeouts) -> Watchdog {
+    Watchdog::start(
+        timeouts.start,
+        timeouts.source,
+        "MPI_Init has not returned: the other application of this mpirun (OpenFOAM, \
+         demPimpleFoam) never started MPI (is it an MPI program? did it fail before MPI_Init?)"
+            .into(),
+    )
+}
+
 /// The world handshake: split by MPI_APPNUM, find the other application, build the
 /// intercommunicator. Same collectives, same order as the shim in OpenFOAM's MPI_Init.
-fn world_handshake(world: &SimpleCommunicator) -> Result<(SimpleCommunicator, InterCommunicator)> {
+fn world_handshake(world: &SimpleCommunicator, timeouts: &LinkTimeouts) -> Result<(SimpleCommunicator, InterCommunicator)> {
     // An OpenFOAM side without the shim never joins these collectives: end the job instead of
     // hanging.
-    let done = watchdog(link_timeout());
-    let r = world_handshake_collectives(world);
-    done.store(true, Ordering::Release);
-    r
-}
-
-/// Seconds the world handshake may take: FOAMDEM_LINK_TIMEOUT, default 60.
-fn link_timeout() -> Duration {
-    let s = std::env::var("FOAMDEM_LINK_TIMEOUT")
-        .ok()
-        .and_then(|v| v.parse::<f64>().ok())
-        .filter(|v| *v > 0.0)
-        .unwrap_or(60.0);
-    Duration::from_secs_f64(s)
-}
-
-/// Exits the process (mpirun then ends the job) unless the returned flag is set in time.
-fn watchdog(timeout: Duration) -> Arc<AtomicBool> {
-    let done = Arc::new(AtomicBool::new(false));
-    let flag = done.clone();
-    std::thread::spawn(move || {
-        let t0 = Instant::now();
-        while t0.elapsed() < timeout {
-            if flag.load(Ordering::Acquire) {
-                return;
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        eprintln!(
-            "\nfoamdem: error: no OpenFOAM partner joined the MPMD handshake within {:.0} s \
-             (FOAMDEM_LINK_TIMEOUT). The OpenFOAM side must be demPimpleFoam, or another solver \
-             with mpirun -x LD_PRELOAD=$FOAM_USER_LIBBIN/libfoamdemMpmd.so in its app context.",
-            timeout.as_secs_f64()
-        );
-        std::process::exit(3);
-    });
-    done
+    let _watch = Watchdog::start(
+        timeouts.start,
+        timeouts.source,
+        "no OpenFOAM partner joined the MPMD handshake. The OpenFOAM side must be \
+         demPimpleFoam, or another solver with mpirun -x \
+         LD_PRELOAD=$FOAM_USER_LIBBIN/libfoamdemMpmd.so in its app context"
+            .into(),
+    );
+    world_handshake_collectives(world)
 }
 
 fn world_handshake_collectives(
@@ -351,8 +585,29 @@ impl Link {
     /// cell centres against it. Collective over the world; call it before any other
     /// collective on the world. On error the caller should [`abort_job`].
     pub fn connect(world: &SimpleCommunicator, dem: &DemSide) -> Result<Link> {
-        let (local, inter) = world_handshake(world)?;
-        match Self::hello(&local, &inter, dem) {
+        Self::join(world, &dem.timeouts)?.hello(dem)
+    }
+
+    /// The world handshake alone (collective over the world, before any other collective):
+    /// right after MPI_Init, so OpenFOAM's shim, waiting inside its MPI_Init, is released at
+    /// once and the DEM may then build its particles while OpenFOAM reads its mesh.
+    pub fn join(world: &SimpleCommunicator, timeouts: &LinkTimeouts) -> Result<Joined> {
+        let (local, inter) = world_handshake(world, timeouts)?;
+        Ok(Joined { local, inter })
+    }
+}
+
+/// Joined to OpenFOAM by the world handshake; [`Joined::hello`] completes the link.
+pub struct Joined {
+    local: SimpleCommunicator,
+    inter: InterCommunicator,
+}
+
+impl Joined {
+    /// The foamdem handshake (see [`Link::connect`]).
+    pub fn hello(self, dem: &DemSide) -> Result<Link> {
+        let Joined { local, inter } = self;
+        match Link::hello(&local, &inter, dem) {
             Ok((handshake, mesh)) => Ok(Link {
                 inter: Some(inter),
                 local: Some(local),
@@ -362,6 +617,7 @@ impl Link {
                 handshake,
                 mesh,
                 awaiting_send: false,
+                pace: Pace::new(dem.timeouts),
             }),
             Err(e) => {
                 // Dropping would MPI_Comm_disconnect, which waits for OpenFOAM: the caller
@@ -372,7 +628,9 @@ impl Link {
             }
         }
     }
+}
 
+impl Link {
     /// The foamdem handshake over the intercommunicator.
     fn hello(
         local: &SimpleCommunicator,
@@ -386,16 +644,30 @@ impl Link {
             );
         }
         let n_ranks = inter.remote_size() as usize;
+        let (limit, source) = (dem.timeouts.start, dem.timeouts.source);
+        let late = |msg: String| move |w: Duration| waiting_for(&msg, w, limit, source);
 
         // Hellos from every OpenFOAM rank, in rank order.
         let mut rank_offsets = vec![0usize];
         let mut of_version = 0i64;
         let mut first: Option<([i64; HELLO_INT_LEN], [f64; HELLO_REAL_LEN])> = None;
         for r in 0..n_ranks {
-            let p = inter.process_at_rank(r as i32);
             let mut hi = [0i64; HELLO_INT_LEN];
             let mut hr = [0f64; HELLO_REAL_LEN];
-            p.receive_into_with_tag(&mut hi[..], TAG_HELLO_INT);
+            // OpenFOAM sends it once it has read its mesh and fields
+            let mut req = unsafe { ffi::RSMPI_REQUEST_NULL };
+            unsafe {
+                ffi::MPI_Irecv(
+                    hi.as_mut_ptr() as *mut std::ffi::c_void,
+                    HELLO_INT_LEN as i32,
+                    ffi::RSMPI_INT64_T,
+                    r as i32,
+                    TAG_HELLO_INT,
+                    inter.as_raw(),
+                    &mut req,
+                )
+            };
+            poll(&mut req, limit, &late(format!("the hello (tag {TAG_HELLO_INT}) of OpenFOAM rank {r}, sent once it has read its mesh")));
             if hi[0] != MAGIC {
                 bail!("OpenFOAM rank {r} did not send the foamdem hello (is it demPimpleFoam with the foamdemCoupling function object?)");
             }
@@ -408,7 +680,7 @@ impl Link {
                     dem.protocol_version
                 );
             }
-            p.receive_into_with_tag(&mut hr[..], TAG_HELLO_REAL);
+            recv_f64(inter, r, TAG_HELLO_REAL, &mut hr[..], limit, &late(format!("the hello (tag {TAG_HELLO_REAL}) of OpenFOAM rank {r}")));
             if hi[2] != r as i64 || hi[3] != n_ranks as i64 {
                 bail!(
                     "OpenFOAM rank {r} calls itself rank {} of {}, the intercommunicator has {n_ranks} ranks",
@@ -442,10 +714,8 @@ impl Link {
         for r in 0..n_ranks {
             let n = rank_offsets[r + 1] - rank_offsets[r];
             let mut g = vec![0f64; 4 * n];
-            let st = inter
-                .process_at_rank(r as i32)
-                .receive_into_with_tag(&mut g[..], TAG_CELL_GEOMETRY);
-            if st.count(f64::equivalent_datatype()) as usize != 4 * n {
+            let got = recv_f64(inter, r, TAG_CELL_GEOMETRY, &mut g[..], limit, &late(format!("the cell geometry (tag {TAG_CELL_GEOMETRY}) of OpenFOAM rank {r}")));
+            if got != 4 * n {
                 bail!("OpenFOAM rank {r} sent cell geometry for the wrong number of cells");
             }
             for c in g.chunks_exact(4) {
@@ -481,9 +751,7 @@ impl Link {
             dem_model,
         ];
         for r in 0..n_ranks {
-            inter
-                .process_at_rank(r as i32)
-                .send_with_tag(&reply[..], TAG_HELLO_REPLY);
+            send_raw(inter, r, TAG_HELLO_REPLY, &reply[..], unsafe { ffi::RSMPI_INT64_T }, limit, &late(format!("OpenFOAM rank {r} to take the handshake reply (tag {TAG_HELLO_REPLY})")));
         }
         if checked.is_err() {
             // OpenFOAM prints its side of a refusal (a model mismatch) on the reply: give it a
@@ -502,6 +770,7 @@ impl Link {
             dem_steps_per_coupling: dem_steps,
             rho: hr[2],
             start_time: hr[3],
+            end_time: hr[7],
             gravity: [hr[4], hr[5], hr[6]],
             model: if hi[6] == MODEL_A {
                 PressureModel::A
@@ -583,7 +852,38 @@ impl Link {
                 coupling_time / dem.dem_dt
             )
         })?;
+        if let Some((now, end)) = dem.span {
+            let (of_start, of_end) = (hr[3], hr[7]);
+            // the run ends at OpenFOAM's endTime: the DEM's end_time must say the same
+            if ((end - now) - (of_end - of_start)).abs() > 0.5 * dem.dem_dt {
+                bail!(
+                    "end time mismatch: OpenFOAM runs from t = {of_start} s to endTime \
+                     {of_end} s ({}, system/controlDict), {:.9} s; the DEM from t = {now} s to \
+                     end_time {end} s ({}), {:.9} s: the coupled run follows OpenFOAM's \
+                     endTime, so the two spans must be equal; set end_time to {} s",
+                    of_case.display(),
+                    of_end - of_start,
+                    dem.input.display(),
+                    end - now,
+                    now + (of_end - of_start)
+                );
+            }
+        }
         let n_ranks = rank_offsets.len() - 1;
+        // `mpirun -np N demPimpleFoam` without -parallel: N serial copies of the whole mesh
+        if n_ranks > 1 && rank_offsets.windows(2).all(|w| w[1] - w[0] == rank_offsets[1]) {
+            if let Ok(serial) = FluidMesh::read_serial(&dem.case) {
+                if serial.n_cells() == rank_offsets[1] {
+                    bail!(
+                        "{n_ranks} OpenFOAM processes each run the whole mesh ({} cells): \
+                         they were started without -parallel; launch \
+                         `mpirun -np {n_ranks} demPimpleFoam -parallel : -np 1 foamdem run` \
+                         (after decomposePar), or `-np 1 demPimpleFoam` for a serial fluid side",
+                        rank_offsets[1]
+                    );
+                }
+            }
+        }
         let mesh = if n_ranks == 1 {
             FluidMesh::read_serial(&dem.case)
         } else {
@@ -595,7 +895,8 @@ impl Link {
         if mesh.rank_offsets() != rank_offsets {
             bail!(
                 "cells per rank differ: OpenFOAM has offsets {rank_offsets:?}, the mesh read \
-                 from {} has {:?}",
+                 from {} has {:?} (a decomposed fluid side needs `demPimpleFoam -parallel` and \
+                 processor folders from the same decomposePar as the mesh)",
                 dem.case.display(),
                 mesh.rank_offsets()
             );
@@ -616,7 +917,8 @@ impl Link {
     }
 
     /// Receives the next message from OpenFOAM: fluid fields (written into `fluid`, resized
-    /// to the global cell count) or the stop.
+    /// to the global cell count), the stop, or an interrupt. Each wait is limited (see
+    /// [`LinkTimeouts`]); past its limit the job is aborted with what was awaited.
     pub fn receive(&mut self, fluid: &mut FluidFields) -> Result<Step> {
         if self.awaiting_send {
             bail!("Link::receive called twice without Link::send in between");
@@ -627,59 +929,85 @@ impl Link {
         let mut command = None;
         let mut index = 0u64;
         let mut time = 0.0;
+        let mut interrupt: Option<(i32, usize)> = None;
+        let mut written = false;
+        let limit = self.pace.limit();
+        let source = self.pace.timeouts.source;
+        let k = self.pace.exchanges;
+        let t0 = Instant::now();
         for r in 0..n_ranks {
             let mut h = [0f64; STEP_HEADER_LEN];
-            // the wait for the fluid solve: test and nap instead of MPI's busy poll, so the
-            // core is left to OpenFOAM while it solves
-            let proc = self.comm().process_at_rank(r as i32);
-            mpi::request::scope(|scope| {
-                let mut req =
-                    proc.immediate_receive_into_with_tag(scope, &mut h[..], TAG_STEP_HEADER);
-                loop {
-                    match req.test() {
-                        Ok(_) => break,
-                        Err(pending) => {
-                            req = pending;
-                            std::thread::sleep(Duration::from_micros(50));
-                        }
-                    }
-                }
-            });
-            if command.is_some_and(|c| c != h[0]) {
+            // the wait for the fluid solve: polled with naps, so the core is left to OpenFOAM
+            let what = |w: Duration| {
+                waiting_for(
+                    &format!(
+                        "the step header (tag {TAG_STEP_HEADER}) of exchange {k} from OpenFOAM \
+                         rank {r}, which it sends when it has solved the interval"
+                    ),
+                    w,
+                    limit,
+                    source,
+                )
+            };
+            recv_f64(self.comm(), r, TAG_STEP_HEADER, &mut h[..], limit, &what);
+            let c = if h[0] == CMD_EXCHANGE_WRITTEN { CMD_EXCHANGE } else { h[0] };
+            if h[0] == CMD_INTERRUPT && interrupt.is_none() {
+                interrupt = Some((h[4] as i32, r));
+            }
+            if command.is_some_and(|c0| c0 != c) {
                 bail!(
                     "OpenFOAM ranks disagree on whether to stop (rank {r} sent command {})",
                     h[0]
                 );
             }
-            command = Some(h[0]);
+            command = Some(c);
             index = h[1] as u64;
             time = h[2];
             wall = wall.max(h[3]);
+            written |= h[0] == CMD_EXCHANGE_WRITTEN;
         }
+        self.pace.waited(t0.elapsed());
         let fluid_wall = Duration::from_secs_f64(wall.max(0.0));
         match command {
             Some(c) if c == CMD_STOP => {
                 self.stopped = true;
                 return Ok(Step::Stop { fluid_wall });
             }
+            Some(c) if c == CMD_INTERRUPT => {
+                self.stopped = true;
+                let (signal, rank) = interrupt.unwrap_or((0, 0));
+                return Ok(Step::Interrupted {
+                    signal,
+                    rank,
+                    index,
+                    time,
+                    fluid_wall,
+                });
+            }
             Some(c) if c == CMD_EXCHANGE => {}
             c => bail!("unknown command {c:?} from OpenFOAM"),
         }
         self.fluid_buf.resize(FLUID_STRIDE * n, 0.0);
         let offs = &self.handshake.rank_offsets;
+        let inter = self.inter.as_ref().expect("connected");
         for r in 0..n_ranks {
             let slice = &mut self.fluid_buf[FLUID_STRIDE * offs[r]..FLUID_STRIDE * offs[r + 1]];
-            let st = self
-                .inter
-                .as_ref()
-                .expect("connected")
-                .process_at_rank(r as i32)
-                .receive_into_with_tag(slice, TAG_FLUID_FIELDS);
-            let got = st.count(f64::equivalent_datatype()) as usize;
-            if got != slice.len() {
+            let what = |w: Duration| {
+                waiting_for(
+                    &format!(
+                        "the fluid fields (tag {TAG_FLUID_FIELDS}) of exchange {k} from \
+                         OpenFOAM rank {r}, sent right after its step header"
+                    ),
+                    w,
+                    limit,
+                    source,
+                )
+            };
+            let len = slice.len();
+            let got = recv_f64(inter, r, TAG_FLUID_FIELDS, slice, limit, &what);
+            if got != len {
                 bail!(
-                    "OpenFOAM rank {r} sent {got} fluid values, expected {} ({FLUID_STRIDE} per cell)",
-                    slice.len()
+                    "OpenFOAM rank {r} sent {got} fluid values, expected {len} ({FLUID_STRIDE} per cell)"
                 );
             }
         }
@@ -701,6 +1029,7 @@ impl Link {
             index,
             time,
             fluid_wall,
+            written,
         })
     }
 
@@ -731,17 +1060,50 @@ impl Link {
             c[2..5].copy_from_slice(&coupling.us[g]);
             c[5..8].copy_from_slice(&coupling.f_explicit[g]);
         }
+        let (limit, source, k) = (self.pace.limit(), self.pace.timeouts.source, self.pace.exchanges);
         let offs = &self.handshake.rank_offsets;
+        let inter = self.inter.as_ref().expect("connected");
         for r in 0..self.handshake.n_of_ranks {
             let slice =
                 &self.coupling_buf[COUPLING_STRIDE * offs[r]..COUPLING_STRIDE * offs[r + 1]];
-            self.inter
-                .as_ref()
-                .expect("connected")
-                .process_at_rank(r as i32)
-                .send_with_tag(slice, TAG_COUPLING_FIELDS);
+            let what = |w: Duration| {
+                waiting_for(
+                    &format!("OpenFOAM rank {r} to take the coupling fields (tag {TAG_COUPLING_FIELDS}) of exchange {k}"),
+                    w,
+                    limit,
+                    source,
+                )
+            };
+            send_raw(inter, r, TAG_COUPLING_FIELDS, slice, unsafe { ffi::RSMPI_DOUBLE }, limit, &what);
         }
         self.awaiting_send = false;
+        self.pace.exchanges += 1;
+        Ok(())
+    }
+
+    /// Answers the fluid fields of the current exchange with the DEM's stop (a signal, or an
+    /// error the DEM reports itself) instead of coupling fields: OpenFOAM then writes its
+    /// fields at this time and ends, and dropping the link disconnects.
+    pub fn send_stop(&mut self, signal: i32, index: u64) -> Result<()> {
+        if !self.awaiting_send {
+            bail!("Link::send_stop called without a preceding Step::Exchange");
+        }
+        let msg: [i64; DEM_STOP_LEN] = [signal as i64, index as i64];
+        let (limit, source) = (self.pace.limit(), self.pace.timeouts.source);
+        let inter = self.inter.as_ref().expect("connected");
+        for r in 0..self.handshake.n_of_ranks {
+            let what = |w: Duration| {
+                waiting_for(
+                    &format!("OpenFOAM rank {r} to take the DEM's stop (tag {TAG_DEM_STOP})"),
+                    w,
+                    limit,
+                    source,
+                )
+            };
+            send_raw(inter, r, TAG_DEM_STOP, &msg[..], unsafe { ffi::RSMPI_INT64_T }, limit, &what);
+        }
+        self.awaiting_send = false;
+        self.stopped = true;
         Ok(())
     }
 }

@@ -203,7 +203,9 @@ pub fn read_prescribed(case: &Path) -> Result<Prescribed> {
 
 /// Runs the prescribed DEM side of a coupled run of `case`; any error aborts the whole job.
 pub fn run_prescribed(case: &Path) -> Result<()> {
+    let watch = link::mpi_init_watch(&link::LinkTimeouts::from_case(case).unwrap_or_default());
     let universe = mpi::initialize().context("MPI was already initialised")?;
+    drop(watch);
     let world = universe.world();
     // Before connecting too: OpenFOAM blocks in the handshake until we abort.
     let result = read_prescribed(case).and_then(|p| drive(&world, case, &p));
@@ -216,6 +218,7 @@ pub fn run_prescribed(case: &Path) -> Result<()> {
 fn drive(world: &mpi::topology::SimpleCommunicator, case: &Path, p: &Prescribed) -> Result<()> {
     let mut dem = DemSide::new(case, p.coupling_time, p.dem_dt);
     dem.protocol_version = p.protocol_version;
+    dem.timeouts = link::LinkTimeouts::from_case(case)?;
     let mut timers = StageTimers::new();
     let t0 = Instant::now();
     let mut link = Link::connect(world, &dem)?;
@@ -239,10 +242,14 @@ fn drive(world: &mpi::topology::SimpleCommunicator, case: &Path, p: &Prescribed)
                 timers.add("fluid", fluid_wall);
                 break;
             }
+            Step::Interrupted { signal, rank, .. } => {
+                anyhow::bail!("OpenFOAM rank {rank} was stopped by signal {signal}");
+            }
             Step::Exchange {
                 index,
                 time,
                 fluid_wall,
+                ..
             } => {
                 timers.add("fluid", fluid_wall);
                 if index == 0 && matches!(p.fields, Pattern::RoundTrip) {

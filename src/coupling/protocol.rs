@@ -7,7 +7,7 @@
 //! May import nothing; `link` uses it.
 
 /// Version of the wire format; both sides refuse a partner with another one.
-pub const PROTOCOL_VERSION: i64 = 2;
+pub const PROTOCOL_VERSION: i64 = 3;
 /// First word of the hello and its reply: "foamdem".
 pub const MAGIC: i64 = 0x666f_616d_6465_6d;
 /// Tag of MPI_Intercomm_create in the world handshake (the shim's FOAMDEM_MPMD_TAG).
@@ -29,15 +29,19 @@ pub const TAG_STEP_HEADER: i32 = 10;
 pub const TAG_FLUID_FIELDS: i32 = 11;
 /// DEM 0 -> OF rank r: f64[COUPLING_STRIDE nCells].
 pub const TAG_COUPLING_FIELDS: i32 = 12;
+/// DEM 0 -> OF rank r, instead of the coupling fields: i64[DEM_STOP_LEN], the DEM stops.
+pub const TAG_DEM_STOP: i32 = 13;
 
 /// magic, version, rank, nRanks, nCells, fluid steps per coupling step, model, flags.
 pub const HELLO_INT_LEN: usize = 8;
-/// deltaT, couplingTime, rho, start time, g (3).
-pub const HELLO_REAL_LEN: usize = 7;
+/// deltaT, couplingTime, rho, start time, g (3), end time.
+pub const HELLO_REAL_LEN: usize = 8;
 /// magic, version, status, nDemRanks, DEM model.
 pub const HELLO_REPLY_LEN: usize = 5;
-/// command, exchange index, fluid time, fluid wall seconds.
-pub const STEP_HEADER_LEN: usize = 4;
+/// command, exchange index, fluid time, fluid wall seconds, signal (0: none).
+pub const STEP_HEADER_LEN: usize = 5;
+/// signal that stopped the DEM, exchange index.
+pub const DEM_STOP_LEN: usize = 2;
 /// Values per cell OpenFOAM -> DEM: U(3), grad p (3, kinematic), div tau (3, per unit mass), nu,
 /// curl U (3).
 pub const FLUID_STRIDE: usize = 13;
@@ -48,6 +52,10 @@ pub const COUPLING_STRIDE: usize = 8;
 pub const CMD_STOP: f64 = 0.0;
 /// Step-header command: fluid fields follow, reply with coupling fields.
 pub const CMD_EXCHANGE: f64 = 1.0;
+/// Step-header command: as CMD_EXCHANGE, and OpenFOAM has written its fields at this time.
+pub const CMD_EXCHANGE_WRITTEN: f64 = 2.0;
+/// Step-header command: OpenFOAM got a signal, wrote its fields at this time and stops.
+pub const CMD_INTERRUPT: f64 = 3.0;
 
 /// Model word: the fluid carries -alpha grad p (model A).
 pub const MODEL_A: i64 = 0;
@@ -179,7 +187,8 @@ mod tests {
             format!("| OF→DEM | {TAG_STEP_HEADER} | f64[{STEP_HEADER_LEN}] |"),
             format!("| OF→DEM | {TAG_FLUID_FIELDS} | f64[{FLUID_STRIDE} nCells] |"),
             format!("| DEM→OF | {TAG_COUPLING_FIELDS} | f64[{COUPLING_STRIDE} nCells] |"),
-            format!("command ({CMD_EXCHANGE} = exchange, {CMD_STOP} = stop)"),
+            format!("command ({CMD_EXCHANGE} = exchange, {CMD_EXCHANGE_WRITTEN} = exchange after OpenFOAM wrote its fields, {CMD_INTERRUPT} = interrupted, {CMD_STOP} = stop)"),
+            format!("| DEM→OF | {TAG_DEM_STOP} | int64[{DEM_STOP_LEN}] |"),
             format!("model ({MODEL_A} = A, {MODEL_B} = B)"),
             format!("{MODEL_UNCHECKED} = not compared"),
             format!("status ({STATUS_OK} ok, {STATUS_REJECTED} rejected)"),

@@ -59,7 +59,7 @@ pub struct Smoother {
 }
 
 /// `key value;` of an OpenFOAM dictionary file, comments removed; None when absent.
-fn dict_entry(text: &str, key: &str) -> Option<String> {
+pub(crate) fn dict_entry(text: &str, key: &str) -> Option<String> {
     text.lines()
         .map(|l| l.split("//").next().unwrap_or(""))
         .find_map(|l| {

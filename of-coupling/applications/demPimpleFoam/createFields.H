@@ -13,10 +13,12 @@ volVectorField U
 );
 
 // Coupling fields, overwritten by the foamdemCoupling function object every coupling step;
-// without it the solver is pimpleFoam (alpha 1, Ksl 0).
+// without it the solver is pimpleFoam (alpha 1, Ksl 0). alpha is read when the start time
+// has it (a run resumed from a coupled run's time folder: the voidage of the interval before,
+// which the first exchange keeps as old time, so d(alpha)/dt continues as without the stop).
 volScalarField alpha
 (
-    IOobject("alpha", runTime.timeName(), mesh, IOobject::NO_READ, IOobject::AUTO_WRITE),
+    IOobject("alpha", runTime.timeName(), mesh, IOobject::READ_IF_PRESENT, IOobject::AUTO_WRITE),
     mesh,
     dimensionedScalar("alpha", dimless, 1),
     zeroGradientFvPatchScalarField::typeName
@@ -78,9 +80,11 @@ surfaceScalarField alphaf("alphaf", fvc::interpolate(alpha));
 // The flux of fluid volume, alpha phi, carries momentum and is what continuity conserves
 surfaceScalarField alphaPhi
 (
-    IOobject("alphaPhi", runTime.timeName(), mesh, IOobject::NO_READ, IOobject::NO_WRITE),
+    IOobject("alphaPhi", runTime.timeName(), mesh, IOobject::READ_IF_PRESENT, IOobject::AUTO_WRITE),
     alphaf*phi
 );
+// read from the start time when written there (a resumed run: the flux as solved, which
+// alphaf*phi gives only to round-off), so the run continues with the same bits
 
 label pRefCell = 0;
 scalar pRefValue = 0.0;

@@ -10,8 +10,11 @@
 #include <dlfcn.h>
 #include <unistd.h>
 #include <time.h>
+#include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <sstream>
 
 namespace Foam
@@ -27,48 +30,111 @@ using namespace Foam;
 
 namespace
 {
-    // Wait without spinning: MPI_Recv and MPI_Send busy-poll a core for the whole wait, which
-    // here is the DEM's coupling interval (the DEM advances while OpenFOAM solves; a large
-    // send completes only when the DEM, done advancing, posts its receive), and on a machine
-    // shared with the DEM's threads that core is taken from them. Test, then sleep briefly:
-    // at most ~50 us of added latency per exchange.
-    void politeWait(MPI_Request* rq, MPI_Status* st)
+    // The first signal (SIGINT, SIGTERM) asks for a clean stop at the next exchange; a
+    // second one ends the process at once.
+    volatile std::sig_atomic_t pendingSignal = 0;
+
+    extern "C" void onStopSignal(int sig)
+    {
+        if (pendingSignal != 0)
+        {
+            std::signal(sig, SIG_DFL);
+            std::raise(sig);
+            return;
+        }
+        pendingSignal = sig;
+    }
+
+    double now()
+    {
+        timespec t;
+        clock_gettime(CLOCK_MONOTONIC, &t);
+        return t.tv_sec + 1e-9*t.tv_nsec;
+    }
+}
+
+// Wait without spinning: MPI_Recv and MPI_Send busy-poll a core for the whole wait, which
+// here is the DEM's coupling interval (the DEM advances while OpenFOAM solves; a large send
+// completes only when the DEM, done advancing, posts its receive), and on a machine shared
+// with the DEM's threads that core is taken from them. Test, then nap: 50 us at first,
+// growing to 2 ms once the wait is longer than 10 ms (at most ~2 ms added to such a wait).
+// Past the wait's limit (see limit()) the job is aborted, naming what was awaited.
+void Foam::functionObjects::foamdemCoupling::politeWait
+(
+    MPI_Request* rq, MPI_Status* st, const std::string& what
+)
+{
+    const double t0 = now();
+    const double lim = limit();
+    long nap = 50000;
+    for (;;)
     {
         int done = 0;
-        const timespec nap{0, 50000};
-        for (;;)
+        MPI_Test(rq, &done, st);
+        if (done)
         {
-            MPI_Test(rq, &done, st);
-            if (done) return;
-            nanosleep(&nap, nullptr);
+            waited(now() - t0);
+            return;
         }
+        const double w = now() - t0;
+        if (w > lim) timedOut(what, w, lim);
+        const timespec t{0, nap};
+        nanosleep(&t, nullptr);
+        if (w > 0.01) nap = std::min(2*nap, 2000000L);
     }
+}
 
-    void politeRecv
-    (
-        void* buf, int count, MPI_Datatype type, int src, int tag, MPI_Comm comm,
-        MPI_Status* st
-    )
-    {
-        MPI_Request rq;
-        MPI_Irecv(buf, count, type, src, tag, comm, &rq);
-        politeWait(&rq, st);
-    }
+void Foam::functionObjects::foamdemCoupling::politeRecv
+(
+    void* buf, int count, MPI_Datatype type, int tag, MPI_Status* st, const std::string& what
+)
+{
+    MPI_Request rq;
+    MPI_Irecv(buf, count, type, 0, tag, inter_, &rq);
+    politeWait(&rq, st, what);
+}
 
-    void politeSend
-    (
-        const void* buf, int count, MPI_Datatype type, int dst, int tag, MPI_Comm comm
-    )
-    {
-        MPI_Request rq;
-        MPI_Isend(buf, count, type, dst, tag, comm, &rq);
-        politeWait(&rq, MPI_STATUS_IGNORE);
-    }
+void Foam::functionObjects::foamdemCoupling::politeSend
+(
+    const void* buf, int count, MPI_Datatype type, int tag, const std::string& what
+)
+{
+    MPI_Request rq;
+    MPI_Isend(buf, count, type, 0, tag, inter_, &rq);
+    politeWait(&rq, MPI_STATUS_IGNORE, what);
+}
+
+double Foam::functionObjects::foamdemCoupling::limit() const
+{
+    // the start-up and the first two exchanges: generous; later: the floor, or ten times
+    // the longest wait seen, whichever is larger
+    if (nExchanges_ < 2) return startTimeout_;
+    return std::max(timeout_, 10*longestWait_);
+}
+
+void Foam::functionObjects::foamdemCoupling::waited(double seconds)
+{
+    if (nExchanges_ >= 2) longestWait_ = std::max(longestWait_, seconds);
+}
+
+void Foam::functionObjects::foamdemCoupling::timedOut
+(
+    const std::string& what, double waitedSeconds, double lim
+) const
+{
+    std::ostringstream os;
+    os.precision(3);
+    os << std::fixed << "no answer from the DEM side (foamdem) for " << waitedSeconds
+       << " s while waiting for " << what << " at t = " << time_.value() << " s (limit "
+       << lim << " s, from " << timeoutSource_ << "); the DEM is stopped, frozen or "
+       << "deadlocked: aborting the job";
+    abortJob(os.str());
 }
 
 void Foam::functionObjects::foamdemCoupling::abortJob(const std::string& msg) const
 {
-    std::fprintf(stderr, "\nfoamdemCoupling (OpenFOAM rank %d): %s\n", rank_, msg.c_str());
+    std::fprintf(stderr, "\nfoamdemCoupling (OpenFOAM rank %d, pid %d): %s\n", rank_,
+        int(getpid()), msg.c_str());
     std::fflush(stderr);
     int init = 0;
     MPI_Initialized(&init);
@@ -104,6 +170,7 @@ Foam::functionObjects::foamdemCoupling::foamdemCoupling
 :
     fvMeshFunctionObject(name, runTime, dict),
     inter_(MPI_COMM_NULL),
+    app_(MPI_COMM_NULL),
     weInitialisedMpi_(false),
     connected_(false),
     rank_(0),
@@ -113,7 +180,12 @@ Foam::functionObjects::foamdemCoupling::foamdemCoupling
     nFluidPerCoupling_(1),
     startTimeIndex_(runTime.timeIndex()),
     nExchanges_(0),
-    tLastExchange_(0)
+    tLastExchange_(0),
+    timeout_(60),
+    startTimeout_(300),
+    longestWait_(0),
+    timeoutSource_("defaults linkStartTimeout 300 s, linkTimeout 60 s"),
+    resumed_(false)
 {
     // Every failure here must end the whole job: a FatalError would be swallowed.
     try
@@ -169,6 +241,7 @@ void Foam::functionObjects::foamdemCoupling::setup()
         );
     }
     MPI_Comm app = appGetter();
+    app_ = app;
     MPI_Comm_rank(app, &rank_);
     MPI_Comm_size(app, &nRanks_);
     inter_ = interGetter();
@@ -180,6 +253,13 @@ void Foam::functionObjects::foamdemCoupling::setup()
             "    mpirun -np N demPimpleFoam -parallel : -np 1 foamdem run\n"
             "(or -np 1 demPimpleFoam : -np 1 foamdem run for a serial fluid side)."
         );
+    }
+    if (!Pstream::parRun() && nRanks_ > 1)
+    {
+        abortJob("this OpenFOAM application has " + std::to_string(nRanks_) + " processes "
+            "but runs without -parallel: each would solve the whole mesh. Launch\n"
+            "    mpirun -np " + std::to_string(nRanks_) + " demPimpleFoam -parallel : -np 1 "
+            "foamdem run\n(after decomposePar), or -np 1 demPimpleFoam for a serial fluid side.");
     }
     if (Pstream::parRun() && nRanks_ != Pstream::nProcs())
     {
@@ -199,6 +279,35 @@ void Foam::functionObjects::foamdemCoupling::setup()
             "and rho (fluid density, kg/m^3)");
     }
     couplingTime_ = coupling.get<scalar>("couplingTime");
+    // How long to wait for the DEM (the DEM reads the same entries): linkStartTimeout for
+    // the start-up and the first two exchanges, linkTimeout after; FOAMDEM_LINK_TIMEOUT
+    // replaces both.
+    if (const char* env = std::getenv("FOAMDEM_LINK_TIMEOUT"))
+    {
+        const double v = std::atof(env);
+        if (!(v > 0)) abortJob(std::string("FOAMDEM_LINK_TIMEOUT=") + env
+            + ": expected a positive number of seconds");
+        timeout_ = startTimeout_ = v;
+        timeoutSource_ = "FOAMDEM_LINK_TIMEOUT";
+    }
+    else if (coupling.found("linkTimeout") || coupling.found("linkStartTimeout"))
+    {
+        timeout_ = coupling.getOrDefault<scalar>("linkTimeout", timeout_);
+        startTimeout_ = coupling.getOrDefault<scalar>("linkStartTimeout", startTimeout_);
+        if (!(timeout_ > 0) || !(startTimeout_ > 0))
+        {
+            abortJob(dictPath + ": linkTimeout and linkStartTimeout must be > 0 (s)");
+        }
+        timeoutSource_ = "constant/couplingProperties linkStartTimeout, linkTimeout";
+    }
+    // SIGINT / SIGTERM (mpirun sends SIGTERM to every process when it gets SIGINT): stop
+    // cleanly at the next exchange, writing the fields, with the DEM writing its restart
+    std::signal(SIGINT, onStopSignal);
+    std::signal(SIGTERM, onStopSignal);
+    // A run resumed from a time folder a coupled run wrote: alpha there is the voidage of
+    // the interval before, the old time of the first exchange's alpha
+    resumed_ = time_.value() > 0
+        && IOobject("alpha", time_.timeName(), mesh_).typeHeaderOk<volScalarField>(true);
     rho_ = coupling.get<scalar>("rho");
     const word model = coupling.getOrDefault<word>("model", "A");
     if (model != "A" && model != "B")
@@ -257,14 +366,20 @@ void Foam::functionObjects::foamdemCoupling::handshake
         g = mesh_.lookupObject<uniformDimensionedVectorField>("g").value();
     }
     const double hr[foamdem::helloRealLen] =
-        { time_.deltaTValue(), couplingTime_, rho_, time_.value(), g.x(), g.y(), g.z() };
-    MPI_Send(hi, foamdem::helloIntLen, MPI_INT64_T, 0, foamdem::tagHelloInt, inter_);
-    MPI_Send(hr, foamdem::helloRealLen, MPI_DOUBLE, 0, foamdem::tagHelloReal, inter_);
+    {
+        time_.deltaTValue(), couplingTime_, rho_, time_.value(), g.x(), g.y(), g.z(),
+        time_.endTime().value()
+    };
+    politeSend(hi, foamdem::helloIntLen, MPI_INT64_T, foamdem::tagHelloInt,
+        "the DEM to take the hello (tag 1)");
+    politeSend(hr, foamdem::helloRealLen, MPI_DOUBLE, foamdem::tagHelloReal,
+        "the DEM to take the hello (tag 2)");
     if (rank_ == 0)
     {
         // The case folder, not processorN: the DEM reads the mesh from there.
         const std::string path = time_.globalPath();
-        MPI_Send(path.data(), int(path.size()), MPI_CHAR, 0, foamdem::tagCasePath, inter_);
+        politeSend(path.data(), int(path.size()), MPI_CHAR, foamdem::tagCasePath,
+            "the DEM to take the case path (tag 3)");
     }
     // Cell geometry lets the DEM check that its mesh reading numbers cells like we do.
     List<double> geom(4*nCells);
@@ -275,11 +390,13 @@ void Foam::functionObjects::foamdemCoupling::handshake
         geom[4*i] = C[i].x(); geom[4*i + 1] = C[i].y(); geom[4*i + 2] = C[i].z();
         geom[4*i + 3] = V[i];
     }
-    MPI_Send(geom.cdata(), int(geom.size()), MPI_DOUBLE, 0, foamdem::tagCellGeometry, inter_);
+    politeSend(geom.cdata(), int(geom.size()), MPI_DOUBLE, foamdem::tagCellGeometry,
+        "the DEM to take the cell geometry (tag 4)");
 
     std::int64_t reply[foamdem::helloReplyLen] = {0, 0, -1, 0, foamdem::modelUnchecked};
-    MPI_Recv(reply, foamdem::helloReplyLen, MPI_INT64_T, 0, foamdem::tagHelloReply, inter_,
-        MPI_STATUS_IGNORE);
+    politeRecv(reply, foamdem::helloReplyLen, MPI_INT64_T, foamdem::tagHelloReply,
+        MPI_STATUS_IGNORE, "the DEM's handshake reply (tag 5; the DEM builds its particles "
+        "and reads the mesh first)");
     if (reply[0] != foamdem::magic)
     {
         abortJob("the other application did not answer the foamdem handshake (is it foamdem?)");
@@ -328,9 +445,34 @@ void Foam::functionObjects::foamdemCoupling::handshake
 void Foam::functionObjects::foamdemCoupling::exchange()
 {
     const double wall = MPI_Wtime() - tLastExchange_;
+    const std::string at = " of exchange " + std::to_string(nExchanges_);
+    // A signal on any rank stops all of them at this exchange
+    int sig = int(pendingSignal);
+    MPI_Allreduce(MPI_IN_PLACE, &sig, 1, MPI_INT, MPI_MAX, app_);
+    // the fields of this time are on disk (the step just solved was a write time): the DEM
+    // writes its restart here, so the two can resume together
+    const bool written = nExchanges_ > 0 && time_.writeTime();
+    if (sig != 0 && nExchanges_ > 0)
+    {
+        writeHere(written);
+        const double header[foamdem::stepHeaderLen] =
+            { foamdem::cmdInterrupt, double(nExchanges_), time_.value(), wall, double(sig) };
+        politeSend(header, foamdem::stepHeaderLen, MPI_DOUBLE, foamdem::tagStepHeader,
+            "the DEM to take the interrupt" + at);
+        Info<< "foamdemCoupling: stopped by signal " << sig << " at t = " << time_.value()
+            << " s; fields written, the DEM writes its restart" << endl;
+        disconnect();
+        const_cast<Time&>(time_).setEndTime(time_.value());
+        stoppedBySignal_ = sig;
+        return;
+    }
     const double header[foamdem::stepHeaderLen] =
-        { foamdem::cmdExchange, double(nExchanges_), time_.value(), wall };
-    politeSend(header, foamdem::stepHeaderLen, MPI_DOUBLE, 0, foamdem::tagStepHeader, inter_);
+    {
+        written ? foamdem::cmdExchangeWritten : foamdem::cmdExchange, double(nExchanges_),
+        time_.value(), wall, 0
+    };
+    politeSend(header, foamdem::stepHeaderLen, MPI_DOUBLE, foamdem::tagStepHeader,
+        "the DEM to take the step header (tag 10)" + at);
 
     // Fluid fields, kinematic (p/rho) as the incompressible solvers hold them.
     const volVectorField& U = mesh_.lookupObject<volVectorField>("U");
@@ -361,10 +503,50 @@ void Foam::functionObjects::foamdemCoupling::exchange()
         }
         c[9] = nu[i];
     }
-    politeSend(b, int(fluidBuf_.size()), MPI_DOUBLE, 0, foamdem::tagFluidFields, inter_);
+    politeSend(b, int(fluidBuf_.size()), MPI_DOUBLE, foamdem::tagFluidFields,
+        "the DEM to take the fluid fields (tag 11)" + at);
 
+    // The coupling fields (tag 12), or the DEM's stop (tag 13) instead
     MPI_Status st;
-    politeRecv(couplingBuf_.data(), int(couplingBuf_.size()), MPI_DOUBLE, 0,
+    {
+        const double t0 = now();
+        const double lim = limit();
+        long nap = 50000;
+        for (int flag = 0; !flag;)
+        {
+            MPI_Iprobe(0, MPI_ANY_TAG, inter_, &flag, &st);
+            if (flag) break;
+            const double w = now() - t0;
+            if (w > lim)
+            {
+                timedOut("the DEM's coupling fields (tag 12)" + at + ", which it sends when it "
+                    "has advanced the interval before", w, lim);
+            }
+            const timespec t{0, nap};
+            nanosleep(&t, nullptr);
+            if (w > 0.01) nap = std::min(2*nap, 2000000L);
+        }
+        waited(now() - t0);
+    }
+    if (st.MPI_TAG == foamdem::tagDemStop)
+    {
+        std::int64_t stop[foamdem::demStopLen] = {0, 0};
+        MPI_Recv(stop, foamdem::demStopLen, MPI_INT64_T, 0, foamdem::tagDemStop, inter_,
+            MPI_STATUS_IGNORE);
+        writeHere(written || nExchanges_ == 0);
+        Info<< "foamdemCoupling: the DEM stopped the run (signal " << stop[0] << ") at t = "
+            << time_.value() << " s; fields written here, the DEM wrote its restart" << endl;
+        disconnect();
+        const_cast<Time&>(time_).setEndTime(time_.value());
+        stoppedBySignal_ = int(stop[0]);
+        return;
+    }
+    if (st.MPI_TAG != foamdem::tagCouplingFields)
+    {
+        abortJob("the DEM sent a message with tag " + std::to_string(st.MPI_TAG)
+            + ", expected the coupling fields (tag 12) or its stop (tag 13)");
+    }
+    MPI_Recv(couplingBuf_.data(), int(couplingBuf_.size()), MPI_DOUBLE, 0,
         foamdem::tagCouplingFields, inter_, &st);
     int count = 0;
     MPI_Get_count(&st, MPI_DOUBLE, &count);
@@ -384,7 +566,7 @@ void Foam::functionObjects::foamdemCoupling::exchange()
     // just solved as old time, and mark alpha current for the coming time index, else its
     // first access after ++runTime would copy the new values over the old ones. The first
     // exchange sets the initial alpha, which is its own old time (no spurious source).
-    if (nExchanges_ > 0)
+    if (nExchanges_ > 0 || resumed_)
     {
         alpha.oldTime();
         alpha.storeOldTime();
@@ -408,7 +590,7 @@ void Foam::functionObjects::foamdemCoupling::exchange()
         fExplicit[i] = vector(c[5], c[6], c[7]);
     }
     alpha.correctBoundaryConditions();
-    if (nExchanges_ > 0)
+    if (nExchanges_ > 0 || resumed_)
     {
         alpha.timeIndex() = time_.timeIndex() + 1;
     }
@@ -422,13 +604,29 @@ void Foam::functionObjects::foamdemCoupling::exchange()
 void Foam::functionObjects::foamdemCoupling::sendStop()
 {
     const double header[foamdem::stepHeaderLen] =
-        { foamdem::cmdStop, double(nExchanges_), time_.value(), MPI_Wtime() - tLastExchange_ };
-    MPI_Send(header, foamdem::stepHeaderLen, MPI_DOUBLE, 0, foamdem::tagStepHeader, inter_);
+    {
+        foamdem::cmdStop, double(nExchanges_), time_.value(), MPI_Wtime() - tLastExchange_, 0
+    };
+    politeSend(header, foamdem::stepHeaderLen, MPI_DOUBLE, foamdem::tagStepHeader,
+        "the DEM to take the stop (tag 10)");
+    disconnect();
+}
+
+void Foam::functionObjects::foamdemCoupling::disconnect()
+{
     typedef int (*disconnectFn)();
     disconnectFn disc =
         reinterpret_cast<disconnectFn>(dlsym(RTLD_DEFAULT, "foamdem_mpmd_disconnect"));
     if (disc) disc();
     connected_ = false;
+}
+
+void Foam::functionObjects::foamdemCoupling::writeHere(bool alreadyWritten)
+{
+    if (!alreadyWritten)
+    {
+        const_cast<Time&>(time_).writeNow();
+    }
 }
 
 bool Foam::functionObjects::foamdemCoupling::read(const dictionary& dict)

@@ -31,6 +31,7 @@ class foamdemCoupling
 {
     // Link state
     MPI_Comm inter_;
+    MPI_Comm app_;
     bool weInitialisedMpi_;
     bool connected_;
     int rank_;
@@ -44,6 +45,18 @@ class foamdemCoupling
     label nExchanges_;
     double tLastExchange_;
 
+    // How long to wait for the DEM (s): linkTimeout, linkStartTimeout, the longest wait seen
+    double timeout_;
+    double startTimeout_;
+    double longestWait_;
+    std::string timeoutSource_;
+
+    //- Started from a time folder a coupled run wrote (alpha there is the old time)
+    bool resumed_;
+
+    //- The signal that stopped the run at an exchange (0: none)
+    int stoppedBySignal_ = 0;
+
     // Send/receive buffers, reused every step
     List<double> fluidBuf_;
     List<double> couplingBuf_;
@@ -55,6 +68,24 @@ class foamdemCoupling
     void handshake(const dictionary& coupling, int model, int flags);
     void exchange();
     void sendStop();
+    void disconnect();
+
+    //- Write the fields at this time unless they are already written
+    void writeHere(bool alreadyWritten);
+
+    //- Wait for a request, aborting the job past limit(); `what` names the message
+    void politeWait(MPI_Request* rq, MPI_Status* st, const std::string& what);
+    void politeRecv(void* buf, int count, MPI_Datatype type, int tag, MPI_Status* st,
+        const std::string& what);
+    void politeSend(const void* buf, int count, MPI_Datatype type, int tag,
+        const std::string& what);
+
+    //- The limit of the next wait (s)
+    double limit() const;
+    //- Record a completed wait
+    void waited(double seconds);
+    //- Print what was awaited and abort the job
+    [[noreturn]] void timedOut(const std::string& what, double waited, double lim) const;
 
     //- The registered coupling field, created (and stored) when the solver has none
     template<class FieldType>

@@ -8,7 +8,7 @@
 namespace foamdem
 {
     constexpr std::int64_t magic = 0x666f616d64656d; // "foamdem"
-    constexpr std::int64_t protocolVersion = 2;
+    constexpr std::int64_t protocolVersion = 3;
 
     // Tags on the intercommunicator
     constexpr int tagHelloInt = 1;      // OF r -> DEM 0: int64[helloIntLen]
@@ -19,17 +19,21 @@ namespace foamdem
     constexpr int tagStepHeader = 10;   // OF r -> DEM 0: f64[stepHeaderLen]
     constexpr int tagFluidFields = 11;  // OF r -> DEM 0: f64[fluidStride*nCells]
     constexpr int tagCouplingFields = 12; // DEM 0 -> OF r: f64[couplingStride*nCells]
+    constexpr int tagDemStop = 13;      // DEM 0 -> OF r, instead of tag 12: int64[demStopLen]
 
     constexpr int helloIntLen = 8;   // magic version rank nRanks nCells nFluidPerCoupling model flags
-    constexpr int helloRealLen = 7;  // deltaT couplingTime rho startTime g(3)
+    constexpr int helloRealLen = 8;  // deltaT couplingTime rho startTime g(3) endTime
     constexpr int helloReplyLen = 5; // magic version status nDemRanks model
-    constexpr int stepHeaderLen = 4; // command step time fluidWallSeconds
+    constexpr int stepHeaderLen = 5; // command step time fluidWallSeconds signal
+    constexpr int demStopLen = 2;    // signal step
 
     constexpr int fluidStride = 13;    // U(3) gradp(3) divTau(3) nu(1) curlU(3)
     constexpr int couplingStride = 8;  // alpha Ksl Us(3) fExplicit(3)
 
     constexpr double cmdStop = 0;
     constexpr double cmdExchange = 1;
+    constexpr double cmdExchangeWritten = 2; // exchange; the fields of this time are written
+    constexpr double cmdInterrupt = 3;       // a signal: fields written, OpenFOAM stops
 
     // The model word of the hello and its reply (the reply's -1: the DEM does not compare)
     constexpr int modelA = 0;

@@ -19,10 +19,19 @@
  *
  * The coupling function object finds the intercommunicator with dlsym(RTLD_DEFAULT,
  * "foamdem_mpmd_intercomm").
+ *
+ * MPI_Init and these collectives block (spinning) until every process of the job has joined;
+ * when the other application never starts MPI they would block forever. A watchdog thread
+ * ends the process after FOAMDEM_LINK_TIMEOUT seconds (default 300) unless they completed;
+ * exiting without MPI_Finalize makes mpirun end the whole job.
  */
+#define _POSIX_C_SOURCE 200809L
 #include <mpi.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <time.h>
+#include <unistd.h>
 
 #define FOAMDEM_MPMD_TAG 7411
 
@@ -89,19 +98,63 @@ int foamdem_mpmd_disconnect(void)
     return PMPI_Comm_disconnect(&inter_comm);
 }
 
+static volatile int init_done = 0;
+static double watch_limit = 300;
+
+static double mono_now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+static void *watchdog(void *arg)
+{
+    (void)arg;
+    const double t0 = mono_now();
+    const struct timespec nap = {0, 50000000};
+    while (!init_done) {
+        if (mono_now() - t0 > watch_limit) {
+            fprintf(stderr,
+                    "\nfoamdem MPMD shim (OpenFOAM side, pid %d): MPI_Init and the MPMD "
+                    "handshake have not completed after %.1f s (limit from %s): the other "
+                    "application of this mpirun (the DEM, foamdem) never started MPI or never "
+                    "joined the handshake; ending the job\n",
+                    (int)getpid(), mono_now() - t0,
+                    getenv("FOAMDEM_LINK_TIMEOUT") ? "FOAMDEM_LINK_TIMEOUT" : "the default 300 s");
+            fflush(stderr);
+            _exit(3);
+        }
+        nanosleep(&nap, NULL);
+    }
+    return NULL;
+}
+
+static void start_watchdog(void)
+{
+    const char *env = getenv("FOAMDEM_LINK_TIMEOUT");
+    if (env && atof(env) > 0) watch_limit = atof(env);
+    pthread_t th;
+    if (pthread_create(&th, NULL, watchdog, NULL) == 0) pthread_detach(th);
+}
+
 static inline MPI_Comm W(MPI_Comm c) { return (active && c == MPI_COMM_WORLD) ? app_comm : c; }
 
 int MPI_Init(int *argc, char ***argv)
 {
+    start_watchdog();
     int rc = PMPI_Init(argc, argv);
     if (rc == MPI_SUCCESS) setup();
+    init_done = 1;
     return rc;
 }
 
 int MPI_Init_thread(int *argc, char ***argv, int required, int *provided)
 {
+    start_watchdog();
     int rc = PMPI_Init_thread(argc, argv, required, provided);
     if (rc == MPI_SUCCESS) setup();
+    init_done = 1;
     return rc;
 }
 

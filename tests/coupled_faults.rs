@@ -1,0 +1,341 @@
+//! Faults of coupled runs (issue 11): a partner that never starts, a frozen side (SIGSTOP), a
+//! killed side (kill -9, also one of two OpenFOAM ranks), SIGINT to mpirun, launch and input
+//! mistakes. Each run sits under `timeout`; the job must end within 5 s of the fault (or of the
+//! link timeout, set short by FOAMDEM_LINK_TIMEOUT, for a frozen side) with a message saying
+//! which side failed, post/dem_monitor.csv complete up to the fault and the last restart file
+//! loadable. Processes are found as children of our own mpirun and signalled by pid only.
+//! Coupled restarts: a run resumed from a DEM restart and OpenFOAM's time folder of the same
+//! time ends as the uninterrupted run.
+
+mod ofside;
+use foamdem::case::Config;
+use foamdem::dem::sim::Simulation;
+use ofside::*;
+use std::path::Path;
+use std::time::Duration;
+
+/// The settling case (one sphere, 10 cells) shortened to `end` s, a restart and an OpenFOAM
+/// write every `write` s; meshed, and decomposed for `n` > 1 ranks.
+fn small_case(tag: &str, end: f64, write: f64, n: usize) -> Case {
+    let case = copy_case("settling", tag);
+    let cd = case.join("system/controlDict");
+    set_entry(&cd, "endTime", &format!("{end}"));
+    set_entry(&cd, "writeInterval", &format!("{}", (write / 1e-4).round() as u64));
+    let json = case.join("DEM/dem.json");
+    let text = std::fs::read_to_string(&json).unwrap().replace(
+        "\"end_time\": 0.15,",
+        &format!("\"end_time\": {end}, \"restart\": {{ \"interval\": {write} }},"),
+    );
+    std::fs::write(&json, text).unwrap();
+    sh_ok(&case, "blockMesh > log.blockMesh 2>&1");
+    if n > 1 {
+        sh_ok(&case, "decomposePar -force > log.decomposePar 2>&1");
+    }
+    case
+}
+
+/// The mpirun line (under timeout) of a coupled run of `n` OpenFOAM ranks, output to log.coupled.
+fn launch(n: usize, env: &str) -> String {
+    let par = if n > 1 { "-parallel" } else { "" };
+    format!(
+        "{env} timeout -k 5 120 mpirun --oversubscribe -np {n} demPimpleFoam {par} : -np 1 \
+         \"$FOAMDEM\" run . > log.coupled 2>&1 &\nmp=$!\n"
+    )
+}
+
+/// Shell: waits until the monitor has `lines` data lines, then sets $dem and $of (the first
+/// OpenFOAM rank) and $of2 (the second, if any) to pids found below our mpirun $mp.
+fn find_pids(lines: usize) -> String {
+    format!(
+        "for i in $(seq 300); do [ $(cat post/dem_monitor.csv 2>/dev/null | wc -l) -gt {lines} ] && break; sleep 0.1; done\n\
+         dem=''; of=''; of2=''\n\
+         for c in $(cat /proc/$mp/task/*/children 2>/dev/null); do\n\
+           for g in $c $(cat /proc/$c/task/*/children 2>/dev/null); do\n\
+             case \"$(cat /proc/$g/comm 2>/dev/null)\" in\n\
+               foamdem) dem=$g ;;\n\
+               demPimpleFoam) if [ -z \"$of\" ]; then of=$g; else of2=$g; fi ;;\n\
+             esac; done; done\n\
+         [ -n \"$dem\" ] && [ -n \"$of\" ] || {{ echo \"pids not found (dem '$dem', of '$of')\"; kill $mp; exit 99; }}\n\
+         echo \"pids: mpirun $mp dem $dem of $of $of2\"\n"
+    )
+}
+
+/// Shell: after the fault, waits for mpirun, prints the seconds it took, and checks that none of
+/// the job's processes is left.
+const AWAIT: &str = "wait $mp; rc=$?; t1=$(date +%s.%N)\n\
+    echo \"job ended $(echo \"$t1 - $t0\" | bc) s after the fault, rc $rc\"\n\
+    sleep 0.5; for p in $dem $of $of2; do [ -d /proc/$p ] && echo \"orphan $p: $(cat /proc/$p/comm)\"; done\n\
+    cat log.coupled\nexit $rc\n";
+
+/// Seconds from the fault to the end of the job, from the script's output.
+fn seconds_to_end(log: &str) -> f64 {
+    let l = log
+        .lines()
+        .find(|l| l.starts_with("job ended "))
+        .unwrap_or_else(|| panic!("no end line:\n{log}"));
+    l["job ended ".len()..]
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap()
+}
+
+/// The monitor's data lines are complete (every field a number) with rising times; returns
+/// the number of lines and the last time.
+fn monitor_intact(case: &Path) -> (usize, f64) {
+    let text = std::fs::read_to_string(case.join("post/dem_monitor.csv")).expect("monitor");
+    assert!(text.ends_with('\n'), "monitor ends mid-line");
+    let mut lines = text.lines();
+    let header = lines.next().expect("header");
+    let cols = header.split(',').count();
+    let mut last = -1.0;
+    let mut n = 0;
+    for l in lines {
+        let f: Vec<f64> = l.split(',').map(|x| x.parse().expect(l)).collect();
+        assert_eq!(f.len(), cols, "{l}");
+        assert!(f[0] > last, "times not rising at {l}");
+        last = f[0];
+        n += 1;
+    }
+    (n, last)
+}
+
+/// The newest restart file loads into the case's simulation; returns its time.
+fn last_restart_loads(case: &Path) -> f64 {
+    let mut files: Vec<_> = std::fs::read_dir(case.join("restart"))
+        .expect("restart folder")
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "bin"))
+        .collect();
+    files.sort();
+    let last = files.last().expect("a restart file");
+    let cfg = Config::load(&case.join("DEM/dem.json")).unwrap();
+    let mut sim = Simulation::from_config_unstarted(&cfg).unwrap();
+    foamdem::io::restart::read(&mut sim, last).unwrap_or_else(|e| panic!("{e:#}"));
+    sim.time
+}
+
+fn assert_ended_fast(r: &Run, within: f64, needles: &[&str]) -> f64 {
+    assert_ne!(r.code, Some(99), "{}", r.log);
+    assert!(!r.ok, "the job should fail:\n{}", r.log);
+    assert_ne!(r.code, Some(124), "the job hung until timeout:\n{}", r.log);
+    assert!(!r.log.contains("orphan "), "processes left:\n{}", r.log);
+    let s = seconds_to_end(&r.log);
+    assert!(s < within, "the job ended {s} s after the fault (limit {within} s):\n{}", r.log);
+    for n in needles {
+        assert!(r.log.contains(n), "no `{n}` in:\n{}", r.log);
+    }
+    s
+}
+
+#[test]
+fn partner_that_never_starts_mpi_ends_the_job() {
+    let _g = setup();
+    let case = small_case("nostart", 0.02, 0.01, 1);
+    // `sleep` never calls MPI_Init: the DEM's MPI_Init waits for it; the watchdog ends it
+    let r = sh(
+        &case,
+        "t0=$(date +%s.%N); FOAMDEM_LINK_TIMEOUT=3 timeout -k 5 60 mpirun --oversubscribe -np 1 \
+         sleep 100 : -np 1 \"$FOAMDEM\" run . > log.coupled 2>&1; rc=$?; t1=$(date +%s.%N); \
+         echo \"job ended $(echo \"$t1 - $t0\" | bc) s after the fault, rc $rc\"; cat log.coupled; exit $rc",
+    );
+    let s = assert_ended_fast(
+        &r,
+        3.0 + 5.0,
+        &["DEM side", "never started MPI", "FOAMDEM_LINK_TIMEOUT"],
+    );
+    println!("figure: coupled_faults/partner_never_starts_seconds = {s:.2} s; reference 3 s timeout + 5 s; tolerance 0; pass");
+}
+
+#[test]
+fn frozen_dem_makes_openfoam_give_up() {
+    let _g = setup();
+    let case = small_case("stopdem", 5.0, 1.0, 1);
+    let script = format!(
+        "{}{}kill -STOP $dem; t0=$(date +%s.%N)\n{}",
+        launch(1, "FOAMDEM_LINK_TIMEOUT=3"),
+        find_pids(20),
+        AWAIT
+    );
+    let r = sh(&case, &script);
+    let s = assert_ended_fast(
+        &r,
+        3.0 + 5.0,
+        &["no answer from the DEM side (foamdem)", "FOAMDEM_LINK_TIMEOUT"],
+    );
+    assert!(s > 2.5, "ended before the timeout: {s} s");
+    monitor_intact(&case);
+    println!("figure: coupled_faults/frozen_dem_seconds = {s:.2} s; reference 3 s timeout; tolerance +5 s; pass");
+}
+
+#[test]
+fn frozen_openfoam_makes_the_dem_give_up() {
+    let _g = setup();
+    let case = small_case("stopof", 5.0, 1.0, 1);
+    let script = format!(
+        "{}{}kill -STOP $of; t0=$(date +%s.%N)\n{}",
+        launch(1, "FOAMDEM_LINK_TIMEOUT=3"),
+        find_pids(20),
+        AWAIT
+    );
+    let r = sh(&case, &script);
+    let s = assert_ended_fast(
+        &r,
+        3.0 + 5.0,
+        &["no answer from the OpenFOAM side", "DEM side, pid"],
+    );
+    assert!(s > 2.5, "ended before the timeout: {s} s");
+    monitor_intact(&case);
+    println!("figure: coupled_faults/frozen_openfoam_seconds = {s:.2} s; reference 3 s timeout; tolerance +5 s; pass");
+}
+
+/// kill -9 of `who` ("dem", "of" or "of2") in a run of `n` OpenFOAM ranks, after a restart
+/// was written.
+fn killed(who: &str, n: usize) {
+    let _g = setup();
+    let case = small_case(&format!("kill-{who}"), 5.0, 0.002, n);
+    let script = format!(
+        "{}{}kill -9 ${who}; t0=$(date +%s.%N)\n{}",
+        launch(n, ""),
+        find_pids(60),
+        AWAIT
+    );
+    let r = sh(&case, &script);
+    let s = assert_ended_fast(&r, 5.0, &["exited on signal 9", "the DEM side is MPI world rank"]);
+    let (lines, t_last) = monitor_intact(&case);
+    assert!(lines >= 60, "{lines} monitor lines");
+    let t_restart = last_restart_loads(&case);
+    assert!(t_restart > 0.0 && t_restart <= t_last + 1e-9, "{t_restart} vs {t_last}");
+    println!("figure: coupled_faults/kill9_{who}_{n}_seconds = {s:.2} s; reference 5 s; tolerance 0; pass");
+}
+
+#[test]
+fn dem_killed_ends_the_job_keeping_monitor_and_restart() {
+    killed("dem", 1);
+}
+
+#[test]
+fn openfoam_killed_ends_the_job_keeping_monitor_and_restart() {
+    killed("of", 1);
+}
+
+#[test]
+fn one_of_two_openfoam_ranks_killed_ends_the_job() {
+    killed("of2", 2);
+}
+
+#[test]
+fn sigint_to_mpirun_stops_both_sides_at_one_time() {
+    let _g = setup();
+    let case = small_case("sigint", 5.0, 1.0, 2);
+    let script = format!(
+        "{}{}kill -INT $mp; t0=$(date +%s.%N)\n{}",
+        launch(2, ""),
+        find_pids(30),
+        AWAIT
+    );
+    let r = sh(&case, &script);
+    let s = assert_ended_fast(&r, 5.0, &["coupled: stopped by SIGTERM", "finished coupled run"]);
+    // the stop's restart and OpenFOAM's fields are of one time
+    let t = last_restart_loads(&case);
+    let folder = case.join("processor0").join(format!("{}", (t * 1e6).round() / 1e6));
+    assert!(folder.join("U").is_file(), "no OpenFOAM fields at t = {t}: {}\n{}", folder.display(), r.log);
+    let (_, t_last) = monitor_intact(&case);
+    assert!(t_last < t + 1e-9, "monitor at {t_last} past the stop at {t}");
+    println!("figure: coupled_faults/sigint_mpirun_seconds = {s:.2} s; reference 5 s; tolerance 0; pass");
+}
+
+#[test]
+fn two_ranks_without_parallel_suggest_it() {
+    let _g = setup();
+    let case = small_case("noparallel", 0.02, 0.01, 2);
+    let r = sh(
+        &case,
+        "timeout -k 5 60 mpirun --oversubscribe -np 2 demPimpleFoam : -np 1 \"$FOAMDEM\" run . 2>&1",
+    );
+    assert!(!r.ok && r.code != Some(124), "{}", r.log);
+    assert!(r.log.contains("without -parallel"), "{}", r.log);
+    assert!(r.elapsed < Duration::from_secs(20), "{:?}", r.elapsed);
+}
+
+#[test]
+fn end_time_mismatch_is_refused_naming_both_files() {
+    let _g = setup();
+    let case = small_case("endtime", 0.02, 0.01, 1);
+    set_entry(&case.join("system/controlDict"), "endTime", "0.03");
+    let r = sh(
+        &case,
+        "timeout -k 5 60 mpirun --oversubscribe -np 1 demPimpleFoam : -np 1 \"$FOAMDEM\" run . 2>&1",
+    );
+    assert!(!r.ok && r.code != Some(124), "{}", r.log);
+    for n in ["end time mismatch", "system/controlDict", "DEM/dem.json", "set end_time to 0.03 s"] {
+        assert!(r.log.contains(n), "no `{n}`:\n{}", r.log);
+    }
+}
+
+/// The last monitor line's fields and the final U of a run's case.
+fn final_state(case: &Path, t_end: &str) -> (Vec<f64>, Vec<f64>) {
+    let text = std::fs::read_to_string(case.join("post/dem_monitor.csv")).unwrap();
+    let last: Vec<f64> = text
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    (last, internal_field(&case.join(t_end).join("U"), 10))
+}
+
+#[test]
+fn resumed_coupled_run_ends_as_the_uninterrupted_one() {
+    let _g = setup();
+    let full = small_case("resume-full", 0.02, 0.01, 1);
+    sh_ok(
+        &full,
+        "timeout -k 5 120 mpirun --oversubscribe -np 1 demPimpleFoam : -np 1 \"$FOAMDEM\" run . > log.coupled 2>&1 || { cat log.coupled; exit 1; }",
+    );
+    // the run as killed after t = 0.01: OpenFOAM's folders up to 0.01, the DEM restart there
+    let part = copy_case("settling", "resume-part");
+    for sub in ["constant", "system", "DEM", "0", "0.01", "restart"] {
+        sh_ok(&part, &format!("rm -rf {sub} && cp -r '{}/{sub}' {sub}", full.display()));
+    }
+    let rst = "restart/restart_000000001000.bin";
+    assert!(part.join(rst).is_file());
+    // its monitor as it was then
+    let mon = std::fs::read_to_string(full.join("post/dem_monitor.csv")).unwrap();
+    let head: String = mon
+        .lines()
+        .filter(|l| l.split(',').next().unwrap().parse::<f64>().map_or(true, |t| t < 0.01 + 1e-9))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::create_dir_all(part.join("post")).unwrap();
+    std::fs::write(part.join("post/dem_monitor.csv"), head).unwrap();
+    set_entry(&part.join("system/controlDict"), "startFrom", "latestTime");
+    let json = part.join("DEM/dem.json");
+    let text = std::fs::read_to_string(&json)
+        .unwrap()
+        .replace("\"restart\": {", &format!("\"restart\": {{ \"from\": \"{rst}\","));
+    std::fs::write(&json, text).unwrap();
+    sh_ok(
+        &part,
+        "timeout -k 5 120 mpirun --oversubscribe -np 1 demPimpleFoam : -np 1 \"$FOAMDEM\" run . > log.coupled 2>&1 || { cat log.coupled; exit 1; }",
+    );
+    let (m_full, u_full) = final_state(&full, "0.02");
+    let (m_part, u_part) = final_state(&part, "0.02");
+    let full_mon = std::fs::read_to_string(full.join("post/dem_monitor.csv")).unwrap();
+    let part_mon = std::fs::read_to_string(part.join("post/dem_monitor.csv")).unwrap();
+    assert_eq!(full_mon.lines().count(), part_mon.lines().count(), "monitor lines");
+    let dm = m_full.iter().zip(&m_part).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let du = u_full.iter().zip(&u_part).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    println!(
+        "figure: coupled_faults/resume_monitor_max_diff = {dm:e}; reference 0 (uninterrupted run); tolerance 0; {}",
+        if dm == 0.0 { "pass" } else { "MISS" }
+    );
+    println!(
+        "figure: coupled_faults/resume_U_max_diff = {du:e} m/s; reference 0 (uninterrupted run); tolerance 0; {}",
+        if du == 0.0 { "pass" } else { "MISS" }
+    );
+    assert_eq!(full_mon, part_mon, "monitors differ");
+    assert_eq!(u_full, u_part, "U at 0.02 differs");
+}
