@@ -43,20 +43,21 @@ fn launch(n: usize, env: &str) -> String {
     )
 }
 
-/// Shell: waits until the monitor has `lines` data lines, then sets $dem and $of (the first
-/// OpenFOAM rank) and $of2 (the second, if any) to pids found below our mpirun $mp.
+/// Shell: waits until the monitor has `lines` data lines, then sets $mpr (mpirun), $dem, $of
+/// (the first OpenFOAM rank) and $of2 (the second, if any) to pids found below our timeout $mp.
 fn find_pids(lines: usize) -> String {
     format!(
         "for i in $(seq 300); do [ $(cat post/dem_monitor.csv 2>/dev/null | wc -l) -gt {lines} ] && break; sleep 0.1; done\n\
-         dem=''; of=''; of2=''\n\
+         dem=''; of=''; of2=''; mpr=''\n\
          for c in $(cat /proc/$mp/task/*/children 2>/dev/null); do\n\
+           [ \"$(cat /proc/$c/comm 2>/dev/null)\" = mpirun ] && mpr=$c\n\
            for g in $c $(cat /proc/$c/task/*/children 2>/dev/null); do\n\
              case \"$(cat /proc/$g/comm 2>/dev/null)\" in\n\
                foamdem) dem=$g ;;\n\
                demPimpleFoam) if [ -z \"$of\" ]; then of=$g; else of2=$g; fi ;;\n\
              esac; done; done\n\
          [ -n \"$dem\" ] && [ -n \"$of\" ] || {{ echo \"pids not found (dem '$dem', of '$of')\"; kill $mp; exit 99; }}\n\
-         echo \"pids: mpirun $mp dem $dem of $of $of2\"\n"
+         echo \"pids: timeout $mp mpirun $mpr dem $dem of $of $of2\"\n"
     )
 }
 
@@ -64,7 +65,9 @@ fn find_pids(lines: usize) -> String {
 /// the job's processes is left.
 const AWAIT: &str = "wait $mp; rc=$?; t1=$(date +%s.%N)\n\
     echo \"job ended $(echo \"$t1 - $t0\" | bc) s after the fault, rc $rc\"\n\
-    sleep 0.5; for p in $dem $of $of2; do [ -d /proc/$p ] && echo \"orphan $p: $(cat /proc/$p/comm)\"; done\n\
+    for p in $dem $of $of2; do for i in $(seq 20); do st=$(awk '{print $3}' /proc/$p/stat 2>/dev/null); \
+      [ -z \"$st\" ] || [ \"$st\" = Z ] && break; sleep 0.1; done; \
+      [ -n \"$st\" ] && [ \"$st\" != Z ] && echo \"orphan $p: $(cat /proc/$p/comm) state $st\"; done\n\
     cat log.coupled\nexit $rc\n";
 
 /// Seconds from the fault to the end of the job, from the script's output.
@@ -230,7 +233,7 @@ fn sigint_to_mpirun_stops_both_sides_at_one_time() {
     let _g = setup();
     let case = small_case("sigint", 5.0, 1.0, 2);
     let script = format!(
-        "{}{}kill -INT $mp; t0=$(date +%s.%N)\n{}",
+        "{}{}kill -INT $mpr; t0=$(date +%s.%N)\n{}",
         launch(2, ""),
         find_pids(30),
         AWAIT

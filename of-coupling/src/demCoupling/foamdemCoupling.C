@@ -8,6 +8,7 @@
 #include "uniformDimensionedFields.H"
 
 #include <dlfcn.h>
+#include <fcntl.h>
 #include <unistd.h>
 #include <time.h>
 #include <algorithm>
@@ -43,6 +44,14 @@ namespace
             return;
         }
         pendingSignal = sig;
+        // mpirun, on SIGINT, stops reading its children's output before it sends them SIGTERM:
+        // OpenFOAM's log would fill the pipe and block the solver before the next exchange.
+        // Non-blocking, a full pipe drops log lines instead (fcntl is async-signal-safe).
+        for (int fd : {1, 2})
+        {
+            const int fl = fcntl(fd, F_GETFL);
+            if (fl != -1) fcntl(fd, F_SETFL, fl | O_NONBLOCK);
+        }
     }
 
     double now()
