@@ -177,6 +177,34 @@ fn check(case: PathBuf) -> Result<()> {
         for l in lines {
             println!("{l}");
         }
+        // the run follows OpenFOAM's endTime: the DEM's span (from a restart's time) must match
+        if paths.case_dir.join("system").join("controlDict").is_file() {
+            let (of_start, of_end) = foamdem::coupling::case_check::openfoam_span(&paths.case_dir)?;
+            let dem_now = match &cfg.restart.from {
+                Some(f) => {
+                    let mut sim = foamdem::dem::sim::Simulation::from_config_unstarted(&cfg)
+                        .with_context(|| paths.json.display().to_string())?;
+                    foamdem::io::restart::read(&mut sim, &paths.case_dir.join(f))
+                        .with_context(|| format!("{}: restart.from", paths.json.display()))?;
+                    sim.time
+                }
+                None => 0.0,
+            };
+            foamdem::coupling::case_check::compare_spans(
+                of_start,
+                of_end,
+                &paths.case_dir.join("system").join("controlDict"),
+                dem_now,
+                cfg.end_time,
+                &paths.json,
+                cfg.dt,
+            )?;
+            println!(
+                "coupling: end time {of_end} s (system/controlDict) and end_time {} s agree (both run {:.6} s from t = {of_start} s / {dem_now} s)",
+                cfg.end_time,
+                of_end - of_start
+            );
+        }
     }
     for w in lim.warnings() {
         println!("warning: {w}");

@@ -148,7 +148,7 @@ fn partner_that_never_starts_mpi_ends_the_job() {
         3.0 + 5.0,
         &["DEM side", "never started MPI", "FOAMDEM_LINK_TIMEOUT"],
     );
-    println!("figure: coupled_faults/partner_never_starts_seconds = {s:.2} s; reference 3 s timeout + 5 s; tolerance 0; pass");
+    println!("figure: coupled_faults/partner_never_starts_seconds = {s:.2} s; reference 3 s (FOAMDEM_LINK_TIMEOUT); tolerance +5 s; pass");
 }
 
 #[test]
@@ -169,7 +169,7 @@ fn frozen_dem_makes_openfoam_give_up() {
     );
     assert!(s > 2.5, "ended before the timeout: {s} s");
     monitor_intact(&case);
-    println!("figure: coupled_faults/frozen_dem_seconds = {s:.2} s; reference 3 s timeout; tolerance +5 s; pass");
+    println!("figure: coupled_faults/frozen_dem_seconds = {s:.2} s; reference 3 s (FOAMDEM_LINK_TIMEOUT); tolerance +5 s; pass");
 }
 
 #[test]
@@ -190,7 +190,7 @@ fn frozen_openfoam_makes_the_dem_give_up() {
     );
     assert!(s > 2.5, "ended before the timeout: {s} s");
     monitor_intact(&case);
-    println!("figure: coupled_faults/frozen_openfoam_seconds = {s:.2} s; reference 3 s timeout; tolerance +5 s; pass");
+    println!("figure: coupled_faults/frozen_openfoam_seconds = {s:.2} s; reference 3 s (FOAMDEM_LINK_TIMEOUT); tolerance +5 s; pass");
 }
 
 /// kill -9 of `who` ("dem", "of" or "of2") in a run of `n` OpenFOAM ranks, after a restart
@@ -205,12 +205,16 @@ fn killed(who: &str, n: usize) {
         AWAIT
     );
     let r = sh(&case, &script);
-    let s = assert_ended_fast(&r, 5.0, &["exited on signal 9", "the DEM side is MPI world rank"]);
+    let s = assert_ended_fast(&r, 5.0, &[
+            "exited on signal 9",
+            "the DEM side is MPI world rank",
+            "OpenFOAM rank 0 is MPI world rank",
+        ]);
     let (lines, t_last) = monitor_intact(&case);
     assert!(lines >= 60, "{lines} monitor lines");
     let t_restart = last_restart_loads(&case);
     assert!(t_restart > 0.0 && t_restart <= t_last + 1e-9, "{t_restart} vs {t_last}");
-    println!("figure: coupled_faults/kill9_{who}_{n}_seconds = {s:.2} s; reference 5 s; tolerance 0; pass");
+    println!("figure: coupled_faults/kill9_{who}_{n}_seconds = {s:.2} s; reference 5 s (issue 11: the job ends within 5 s of the fault); tolerance 0; pass");
 }
 
 #[test]
@@ -246,7 +250,7 @@ fn sigint_to_mpirun_stops_both_sides_at_one_time() {
     assert!(folder.join("U").is_file(), "no OpenFOAM fields at t = {t}: {}\n{}", folder.display(), r.log);
     let (_, t_last) = monitor_intact(&case);
     assert!(t_last < t + 1e-9, "monitor at {t_last} past the stop at {t}");
-    println!("figure: coupled_faults/sigint_mpirun_seconds = {s:.2} s; reference 5 s; tolerance 0; pass");
+    println!("figure: coupled_faults/sigint_mpirun_seconds = {s:.2} s; reference 5 s (issue 11: the job ends within 5 s of the fault); tolerance 0; pass");
 }
 
 #[test]
@@ -272,8 +276,11 @@ fn end_time_mismatch_is_refused_naming_both_files() {
         "timeout -k 5 60 mpirun --oversubscribe -np 1 demPimpleFoam : -np 1 \"$FOAMDEM\" run . 2>&1",
     );
     assert!(!r.ok && r.code != Some(124), "{}", r.log);
+    let c = sh(&case, "\"$FOAMDEM\" check . 2>&1");
+    assert!(!c.ok, "check passed:\n{}", c.log);
     for n in ["end time mismatch", "system/controlDict", "DEM/dem.json", "set end_time to 0.03 s"] {
-        assert!(r.log.contains(n), "no `{n}`:\n{}", r.log);
+        assert!(r.log.contains(n), "run: no `{n}`:\n{}", r.log);
+        assert!(c.log.contains(n), "check: no `{n}`:\n{}", c.log);
     }
 }
 
@@ -324,6 +331,9 @@ fn resumed_coupled_run_ends_as_the_uninterrupted_one() {
         &part,
         "timeout -k 5 120 mpirun --oversubscribe -np 1 demPimpleFoam : -np 1 \"$FOAMDEM\" run . > log.coupled 2>&1 || { cat log.coupled; exit 1; }",
     );
+    // the progress line's total is the run's (OpenFOAM's endTime, which end_time matches)
+    let log = std::fs::read_to_string(full.join("log.coupled")).unwrap();
+    assert!(log.contains("step 2000/2000 "), "no `step 2000/2000`:\n{log}");
     let (m_full, u_full) = final_state(&full, "0.02");
     let (m_part, u_part) = final_state(&part, "0.02");
     let full_mon = std::fs::read_to_string(full.join("post/dem_monitor.csv")).unwrap();

@@ -272,7 +272,9 @@ fn reduced(tag: &str) -> Case {
     );
     edit(
         &case.join("DEM/dem.json"),
-        &[("\"end_time\": 1.5,", "\"end_time\": 0.5,")],
+        // settled at 0.2 s, then RAMP_END of fluid time: the coupled run's span must be
+        // OpenFOAM's (the handshake refuses a difference)
+        &[("\"end_time\": 1.5,", "\"end_time\": 0.56,")],
     );
     set_entry(&case.join("system/blockMeshDict"), "R", "8");
     set_entry(&case.join("system/blockMeshDict"), "nSq", "4");

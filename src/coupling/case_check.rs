@@ -140,6 +140,88 @@ pub fn check_case(
     Ok(lines)
 }
 
+/// The coupled run ends at OpenFOAM's endTime: the span OpenFOAM runs (`of_start` to
+/// `of_end`, from `control_dict`) must equal the DEM's (its time now, `dem_now`, which is a
+/// restart's time on a resume, to `end_time` `dem_end` of `dem_file`) within half a DEM step
+/// `dem_dt`. The error names both files, both spans and the end_time that would agree.
+pub fn compare_spans(
+    of_start: f64,
+    of_end: f64,
+    control_dict: &Path,
+    dem_now: f64,
+    dem_end: f64,
+    dem_file: &Path,
+    dem_dt: f64,
+) -> Result<()> {
+    if ((dem_end - dem_now) - (of_end - of_start)).abs() > 0.5 * dem_dt {
+        bail!(
+            "end time mismatch: OpenFOAM runs from t = {of_start} s to endTime {of_end} s \
+             ({}), {:.9} s; the DEM from t = {dem_now} s to end_time {dem_end} s ({}), {:.9} s: \
+             the coupled run follows OpenFOAM's endTime, so the two spans must be equal; set \
+             end_time to {} s",
+            control_dict.display(),
+            of_end - of_start,
+            dem_file.display(),
+            dem_end - dem_now,
+            dem_now + (of_end - of_start)
+        );
+    }
+    Ok(())
+}
+
+/// OpenFOAM's start and end times from `case/system/controlDict` (`startFrom` startTime,
+/// firstTime or latestTime, the latter two from the case's time folders, or processor0's
+/// when decomposed), for [`compare_spans`] before any run.
+pub fn openfoam_span(case: &Path) -> Result<(f64, f64)> {
+    let file = case.join("system").join("controlDict");
+    let text = std::fs::read_to_string(&file)
+        .with_context(|| format!("{}: cannot read", file.display()))?;
+    let text = strip_comments(&text);
+    let mut depth = 0usize;
+    let mut entries = std::collections::HashMap::new();
+    for stmt in split_statements(&text) {
+        let s = stmt.trim();
+        let tail = s.rsplit(['{', '}']).next().unwrap_or("").trim().to_string();
+        depth = (depth + s.matches('{').count()).saturating_sub(s.matches('}').count());
+        let mut w = tail.split_whitespace();
+        if let (0, Some(k), Some(v)) = (depth, w.next(), w.next()) {
+            entries.entry(k.to_string()).or_insert_with(|| v.to_string());
+        }
+    }
+    let number = |k: &str| -> Result<f64> {
+        let v = entries
+            .get(k)
+            .ok_or_else(|| anyhow::anyhow!("{}: no `{k}` entry", file.display()))?;
+        v.parse()
+            .with_context(|| format!("{}: {k} {v}: expected a number (s)", file.display()))
+    };
+    let end = number("endTime")?;
+    let times = || -> Vec<f64> {
+        let dir = if case.join("processor0").is_dir() {
+            case.join("processor0")
+        } else {
+            case.to_path_buf()
+        };
+        std::fs::read_dir(dir)
+            .map(|d| {
+                d.filter_map(|e| e.ok())
+                    .filter(|e| e.path().is_dir())
+                    .filter_map(|e| e.file_name().to_str()?.parse::<f64>().ok())
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let start = match entries.get("startFrom").map(String::as_str) {
+        Some("latestTime") => times().into_iter().fold(f64::NEG_INFINITY, f64::max),
+        Some("firstTime") => times().into_iter().fold(f64::INFINITY, f64::min),
+        _ => number("startTime")?,
+    };
+    if !start.is_finite() {
+        bail!("{}: startFrom finds no time folder", file.display());
+    }
+    Ok((start, end))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -151,5 +233,35 @@ mod tests {
         let p = parse_coupling_properties(text, Path::new("cp")).unwrap();
         assert_eq!(p.model.as_deref(), Some("B"));
         assert_eq!(p.coupling_time, Some(1e-4));
+    }
+
+    #[test]
+    fn spans_must_agree_within_half_a_step() {
+        let (cd, dj) = (Path::new("case/system/controlDict"), Path::new("case/DEM/dem.json"));
+        // a DEM resumed from a bed settled at 0.3 s beside a fluid from 0 to 1.2 s
+        compare_spans(0.0, 1.2, cd, 0.3, 1.5, dj, 1e-5).unwrap();
+        compare_spans(0.0, 1.2, cd, 0.3, 1.5 + 0.4e-5, dj, 1e-5).unwrap();
+        let e = compare_spans(0.0, 1.2, cd, 0.3, 1.4, dj, 1e-5).unwrap_err();
+        let m = format!("{e}");
+        for n in ["end time mismatch", "case/system/controlDict", "case/DEM/dem.json", "set end_time to 1.5 s"] {
+            assert!(m.contains(n), "no `{n}` in {m}");
+        }
+    }
+
+    #[test]
+    fn openfoam_span_reads_start_and_end_and_the_latest_time_folder() {
+        let dir = std::env::temp_dir().join(format!("foamdem-span-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("system")).unwrap();
+        for t in ["0", "0.05", "0.1"] {
+            std::fs::create_dir_all(dir.join(t)).unwrap();
+        }
+        let cd = "FoamFile { version 2.0; object controlDict; }\nstartFrom startTime; // x\n\
+                  startTime 0;\nendTime 0.15;\nfunctions { f { endTime 9; } }\n";
+        std::fs::write(dir.join("system/controlDict"), cd).unwrap();
+        assert_eq!(openfoam_span(&dir).unwrap(), (0.0, 0.15));
+        std::fs::write(dir.join("system/controlDict"), cd.replace("startTime;", "latestTime;")).unwrap();
+        assert_eq!(openfoam_span(&dir).unwrap(), (0.1, 0.15));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -116,7 +116,14 @@ fn drive(
     let end = loop {
         let ex = match c.receive(&mut sim)? {
             Next::Exchange(ex) => ex,
-            Next::Stop => break End::Finished,
+            Next::Stop => {
+                // the end state, to continue from (OpenFOAM writes at endTime when it is a
+                // write time; a resume with another time is refused by the span check)
+                if out.restart_due.is_some() {
+                    out.restart(&mut sim, true)?;
+                }
+                break End::Finished;
+            }
             Next::Interrupted { signal, rank, time } => {
                 let f = out.restart(&mut sim, true)?;
                 eprintln!(

@@ -287,16 +287,19 @@ impl LinkTimeouts {
     /// The case's timeouts: FOAMDEM_LINK_TIMEOUT, else constant/couplingProperties, else
     /// the defaults.
     pub fn from_case(case_dir: &Path) -> Result<LinkTimeouts> {
-        if let Ok(v) = std::env::var("FOAMDEM_LINK_TIMEOUT") {
-            let s: f64 = v
-                .trim()
-                .parse()
-                .ok()
-                .filter(|s: &f64| *s > 0.0 && s.is_finite())
-                .ok_or_else(|| {
-                    anyhow!("FOAMDEM_LINK_TIMEOUT={v}: expected a positive number of seconds")
-                })?;
-            let d = Duration::from_secs_f64(s);
+        let path = case_dir.join("constant").join("couplingProperties");
+        let env = std::env::var("FOAMDEM_LINK_TIMEOUT").ok();
+        let text = std::fs::read_to_string(&path).ok();
+        Self::parse(env.as_deref(), text.as_deref(), &path)
+    }
+
+    /// [`LinkTimeouts::from_case`] from the variable's value and the dictionary's text.
+    fn parse(env: Option<&str>, text: Option<&str>, path: &Path) -> Result<LinkTimeouts> {
+        let seconds = |v: &str| v.trim().parse::<f64>().ok().filter(|s| *s > 0.0 && s.is_finite());
+        if let Some(v) = env {
+            let d = Duration::from_secs_f64(seconds(v).ok_or_else(|| {
+                anyhow!("FOAMDEM_LINK_TIMEOUT={v}: expected a positive number of seconds")
+            })?);
             return Ok(LinkTimeouts {
                 start: d,
                 exchange: d,
@@ -304,18 +307,20 @@ impl LinkTimeouts {
             });
         }
         let mut t = LinkTimeouts::default();
-        let path = case_dir.join("constant").join("couplingProperties");
-        let Ok(text) = std::fs::read_to_string(&path) else {
+        let Some(text) = text else {
             return Ok(t);
         };
         for (key, slot) in [
             ("linkStartTimeout", &mut t.start),
             ("linkTimeout", &mut t.exchange),
         ] {
-            if let Some(v) = crate::coupling::smoothing::dict_entry(&text, key) {
-                let s: f64 = v.parse().ok().filter(|s: &f64| *s > 0.0 && s.is_finite()).ok_or_else(
-                    || anyhow!("{}: {key} {v}: expected a positive number of seconds", path.display()),
-                )?;
+            if let Some(v) = crate::coupling::smoothing::dict_entry(text, key) {
+                let s = seconds(&v).ok_or_else(|| {
+                    anyhow!(
+                        "{}: {key} {v}: expected a positive number of seconds",
+                        path.display()
+                    )
+                })?;
                 *slot = Duration::from_secs_f64(s);
                 t.source = "constant/couplingProperties linkStartTimeout, linkTimeout";
             }
@@ -853,21 +858,15 @@ impl Link {
             )
         })?;
         if let Some((now, end)) = dem.span {
-            let (of_start, of_end) = (hr[3], hr[7]);
-            // the run ends at OpenFOAM's endTime: the DEM's end_time must say the same
-            if ((end - now) - (of_end - of_start)).abs() > 0.5 * dem.dem_dt {
-                bail!(
-                    "end time mismatch: OpenFOAM runs from t = {of_start} s to endTime \
-                     {of_end} s ({}, system/controlDict), {:.9} s; the DEM from t = {now} s to \
-                     end_time {end} s ({}), {:.9} s: the coupled run follows OpenFOAM's \
-                     endTime, so the two spans must be equal; set end_time to {} s",
-                    of_case.display(),
-                    of_end - of_start,
-                    dem.input.display(),
-                    end - now,
-                    now + (of_end - of_start)
-                );
-            }
+            crate::coupling::case_check::compare_spans(
+                hr[3],
+                hr[7],
+                &of_case.join("system").join("controlDict"),
+                now,
+                end,
+                &dem.input,
+                dem.dem_dt,
+            )?;
         }
         let n_ranks = rank_offsets.len() - 1;
         // `mpirun -np N demPimpleFoam` without -parallel: N serial copies of the whole mesh
@@ -1137,6 +1136,34 @@ impl Drop for Link {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn timeouts_come_from_the_variable_then_the_dictionary_then_the_defaults() {
+        let p = Path::new("case/constant/couplingProperties");
+        let d = LinkTimeouts::parse(None, None, p).unwrap();
+        assert_eq!((d.start, d.exchange), (Duration::from_secs(300), Duration::from_secs(60)));
+        let t = LinkTimeouts::parse(None, Some("rho 10;\nlinkTimeout 7.5; // s\n"), p).unwrap();
+        assert_eq!((t.start, t.exchange), (Duration::from_secs(300), Duration::from_secs_f64(7.5)));
+        let e = LinkTimeouts::parse(Some("2"), Some("linkTimeout 7.5;"), p).unwrap();
+        assert_eq!((e.start, e.exchange, e.source), (Duration::from_secs(2), Duration::from_secs(2), "FOAMDEM_LINK_TIMEOUT"));
+        let bad = LinkTimeouts::parse(None, Some("linkStartTimeout -1;"), p).unwrap_err();
+        assert!(format!("{bad}").contains("couplingProperties: linkStartTimeout -1: expected a positive number"), "{bad}");
+        assert!(LinkTimeouts::parse(Some("soon"), None, p).is_err());
+    }
+
+    #[test]
+    fn the_limit_is_the_start_one_then_ten_times_the_longest_wait_above_the_floor() {
+        let mut p = Pace::new(LinkTimeouts::parse(Some("3"), None, Path::new("x")).unwrap());
+        p.timeouts.start = Duration::from_secs(100);
+        assert_eq!(p.limit(), Duration::from_secs(100));
+        p.waited(Duration::from_secs(50)); // a start-up wait: not counted
+        p.exchanges = 2;
+        assert_eq!(p.limit(), Duration::from_secs(3));
+        p.waited(Duration::from_secs_f64(0.5));
+        assert_eq!(p.limit(), Duration::from_secs(5));
+        p.waited(Duration::from_secs_f64(0.1));
+        assert_eq!(p.limit(), Duration::from_secs(5));
+    }
 
     #[test]
     fn whole_ratio_accepts_only_whole_multiples() {

@@ -443,6 +443,15 @@ void Foam::functionObjects::foamdemCoupling::handshake
             std::to_string(reply[1]) + "; rebuild both from the same checkout");
     }
     connected_ = true;
+    {
+        // which process is which side, for mpirun's messages about a process that died
+        // (PMPI: the shim maps MPI_COMM_WORLD to OpenFOAM's own communicator)
+        int worldRank = -1;
+        PMPI_Comm_rank(MPI_COMM_WORLD, &worldRank);
+        std::fprintf(stderr, "foamdemCoupling: OpenFOAM rank %d is MPI world rank %d, pid %d\n",
+            rank_, worldRank, int(getpid()));
+        std::fflush(stderr);
+    }
     fluidBuf_.setSize(foamdem::fluidStride*nCells);
     couplingBuf_.setSize(foamdem::couplingStride*nCells);
     tLastExchange_ = MPI_Wtime();
