@@ -154,11 +154,11 @@ fn partner_that_never_starts_mpi_ends_the_job() {
 #[test]
 fn frozen_dem_makes_openfoam_give_up() {
     let _g = setup();
-    let case = small_case("stopdem", 5.0, 1.0, 1);
+    let case = small_case("stopdem", 5.0, 0.002, 1);
     let script = format!(
         "{}{}kill -STOP $dem; t0=$(date +%s.%N)\n{}",
         launch(1, "FOAMDEM_LINK_TIMEOUT=3"),
-        find_pids(20),
+        find_pids(60),
         AWAIT
     );
     let r = sh(&case, &script);
@@ -168,18 +168,20 @@ fn frozen_dem_makes_openfoam_give_up() {
         &["no answer from the DEM side (foamdem)", "FOAMDEM_LINK_TIMEOUT"],
     );
     assert!(s > 2.5, "ended before the timeout: {s} s");
-    monitor_intact(&case);
+    let (_, t_last) = monitor_intact(&case);
+    let t_restart = last_restart_loads(&case);
+    assert!(t_restart > 0.0 && t_restart <= t_last + 1e-9, "{t_restart} vs {t_last}");
     println!("figure: coupled_faults/frozen_dem_seconds = {s:.2} s; reference 3 s (FOAMDEM_LINK_TIMEOUT); tolerance +5 s; pass");
 }
 
 #[test]
 fn frozen_openfoam_makes_the_dem_give_up() {
     let _g = setup();
-    let case = small_case("stopof", 5.0, 1.0, 1);
+    let case = small_case("stopof", 5.0, 0.002, 1);
     let script = format!(
         "{}{}kill -STOP $of; t0=$(date +%s.%N)\n{}",
         launch(1, "FOAMDEM_LINK_TIMEOUT=3"),
-        find_pids(20),
+        find_pids(60),
         AWAIT
     );
     let r = sh(&case, &script);
@@ -189,7 +191,9 @@ fn frozen_openfoam_makes_the_dem_give_up() {
         &["no answer from the OpenFOAM side", "DEM side, pid"],
     );
     assert!(s > 2.5, "ended before the timeout: {s} s");
-    monitor_intact(&case);
+    let (_, t_last) = monitor_intact(&case);
+    let t_restart = last_restart_loads(&case);
+    assert!(t_restart > 0.0 && t_restart <= t_last + 1e-9, "{t_restart} vs {t_last}");
     println!("figure: coupled_faults/frozen_openfoam_seconds = {s:.2} s; reference 3 s (FOAMDEM_LINK_TIMEOUT); tolerance +5 s; pass");
 }
 
