@@ -197,6 +197,21 @@ fn one_and_two_threads_give_identical_states() {
 }
 
 #[test]
+fn sharing_steps_on_fewer_threads_gives_the_same_state() {
+    // a coupled run does each interval's first steps on one thread while OpenFOAM solves,
+    // the rest on two: every interval split so must reproduce advance() bit for bit
+    let mut a = sim_from(&settling_case(Some(2), 1500));
+    let mut b = sim_from(&settling_case(Some(2), 1500));
+    for _ in 0..40 {
+        a.advance(500).unwrap();
+        b.advance_on_few(170, 1).unwrap();
+        b.advance(330).unwrap();
+    }
+    assert_eq!(b.threads(), 2);
+    assert!(state(&a) == state(&b), "split intervals differ from whole ones");
+}
+
+#[test]
 fn restart_resumes_bit_identically() {
     // a scene with rolling springs (EPSD), a moving wall and rate insertion: 2N steps straight
     // equal N steps + restart file + N steps, bit for bit

@@ -179,6 +179,12 @@ pub fn take_mean_drag(sim: &mut Simulation) -> Option<MeanDrag> {
     })
 }
 
+/// Advances the DEM `steps` steps on `few` of its threads (the cores OpenFOAM leaves while it
+/// solves), fluid forces held.
+pub fn advance_on_few(sim: &mut Simulation, steps: u64, few: usize) -> Result<()> {
+    sim.advance_on_few(steps, few)
+}
+
 /// Advances the DEM over one coupling interval, fluid forces held.
 pub fn advance(sim: &mut Simulation, steps: u64) -> Result<()> {
     sim.advance(steps)

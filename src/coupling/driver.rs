@@ -126,6 +126,40 @@ struct Coupling<'a> {
     face_alpha: Option<FaceAlphaSampler>,
     /// The mean drag of the interval just advanced, taken before the next forces replace beta.
     mean_drag: Option<dem_api::MeanDrag>,
+    /// How the DEM shares the cores with OpenFOAM (None: it need not).
+    sharing: Option<Sharing>,
+}
+
+/// The DEM's threads when OpenFOAM's ranks and the DEM's workers are more than the machine's
+/// CPUs (a 2-core machine: one rank, two workers): while OpenFOAM solves the interval, on the
+/// cores it leaves (`few`), then on all. OpenFOAM's last solve time and the DEM's time per
+/// step on `few` threads say how many steps of the next interval overlap the solve.
+struct Sharing {
+    few: usize,
+    /// Wall seconds per DEM step on `few` threads (None until measured).
+    step_few: Option<f64>,
+    /// OpenFOAM's wall seconds for its last interval.
+    fluid_last: f64,
+}
+
+impl Sharing {
+    /// The plan for `of_ranks` OpenFOAM ranks beside `threads` DEM workers on `online` CPUs.
+    fn plan(of_ranks: usize, threads: usize, online: Option<usize>) -> Option<Sharing> {
+        let online = online?;
+        (threads > 1 && of_ranks + threads > online).then(|| Sharing {
+            few: online.saturating_sub(of_ranks).clamp(1, threads - 1),
+            step_few: None,
+            fluid_last: 0.0,
+        })
+    }
+
+    /// Steps of an interval of `n` to run on `few` threads.
+    fn steps_on_few(&self, n: u64) -> u64 {
+        match self.step_few {
+            None => n / 2,
+            Some(t) => ((self.fluid_last / t).ceil() as u64).min(n),
+        }
+    }
 }
 
 impl<'a> Coupling<'a> {
@@ -168,6 +202,16 @@ impl<'a> Coupling<'a> {
              `coupling.forces.fluidVelocity` \"cell\": expected \"interpolated\""
         );
         let props = dem_api::register(sim, forces.needs_slip_history(), spec.coupling_time)?;
+        let sharing = Sharing::plan(hs.n_of_ranks, sim.threads(), online_cpus());
+        if let Some(s) = &sharing {
+            eprintln!(
+                "coupled: the DEM runs on {} threads, on {} while OpenFOAM's {} rank(s) solve (the {} CPUs are shared)",
+                sim.threads(),
+                s.few,
+                hs.n_of_ranks,
+                online_cpus().unwrap_or(0)
+            );
+        }
         Ok(Coupling {
             spec,
             rho: hs.rho,
@@ -192,6 +236,7 @@ impl<'a> Coupling<'a> {
             smoother,
             face_alpha,
             mean_drag: None,
+            sharing,
         })
     }
 
@@ -212,6 +257,9 @@ impl<'a> Coupling<'a> {
                 fluid_wall,
             } => {
                 sim.timers.add("fluid (OpenFOAM)", fluid_wall);
+                if let Some(s) = self.sharing.as_mut() {
+                    s.fluid_last = fluid_wall.as_secs_f64();
+                }
                 Some(Exchange { index, time })
             }
         })
@@ -372,7 +420,19 @@ impl<'a> Coupling<'a> {
     /// The DEM over the coupling interval, fluid forces held (drag exact per half kick);
     /// returns the steps taken.
     fn advance(&mut self, sim: &mut Simulation) -> Result<u64> {
-        dem_api::advance(sim, self.dem_steps)?;
+        match self.sharing.as_mut() {
+            None => dem_api::advance(sim, self.dem_steps)?,
+            Some(s) => {
+                // while OpenFOAM solves on the other cores, then on all of them
+                let k = s.steps_on_few(self.dem_steps);
+                let t = Instant::now();
+                dem_api::advance_on_few(sim, k, s.few)?;
+                if k > 0 {
+                    s.step_few = Some(t.elapsed().as_secs_f64() / k as f64);
+                }
+                dem_api::advance(sim, self.dem_steps - k)?;
+            }
+        }
         self.mean_drag = dem_api::take_mean_drag(sim);
         Ok(self.dem_steps)
     }
@@ -574,6 +634,32 @@ fn count_cpu_list(s: &str) -> Option<usize> {
         };
     }
     Some(n)
+}
+
+#[cfg(test)]
+mod sharing_tests {
+    use super::Sharing;
+
+    #[test]
+    fn the_dem_shares_only_an_oversubscribed_machine() {
+        // 2 CPUs, 1 OpenFOAM rank, 2 DEM workers: one worker while OpenFOAM solves
+        assert_eq!(Sharing::plan(1, 2, Some(2)).map(|s| s.few), Some(1));
+        // 8 CPUs, 4 ranks, 4 workers: nothing shared
+        assert!(Sharing::plan(4, 4, Some(8)).is_none());
+        // 4 CPUs, 4 ranks, 4 workers: one (never zero) while they solve
+        assert_eq!(Sharing::plan(4, 4, Some(4)).map(|s| s.few), Some(1));
+        // one DEM worker, or CPUs unknown: nothing to share
+        assert!(Sharing::plan(1, 1, Some(2)).is_none());
+        assert!(Sharing::plan(1, 2, None).is_none());
+        // the overlap follows OpenFOAM's last solve: 12 ms at 2 ms per step is 6 steps of 20
+        let s = Sharing {
+            few: 1,
+            step_few: Some(0.002),
+            fluid_last: 0.012,
+        };
+        assert_eq!(s.steps_on_few(20), 6);
+        assert_eq!(s.steps_on_few(4), 4);
+    }
 }
 
 #[cfg(test)]

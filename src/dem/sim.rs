@@ -93,6 +93,9 @@ pub struct Simulation {
     /// Every insertion has finished (derived from the inserters, not saved).
     pub(crate) inserted_all: bool,
     pool: Option<Arc<rayon::ThreadPool>>,
+    /// A smaller pool for steps during which a partner process holds some of the cores
+    /// (`advance_on_few`), made when first asked for: (its threads, the pool).
+    pool_few: Option<(usize, Arc<rayon::ThreadPool>)>,
 }
 
 impl Simulation {
@@ -151,6 +154,7 @@ impl Simulation {
             wall_load_steps: 0,
             inserted_all: false,
             pool,
+            pool_few: None,
         };
         if fresh {
             sim.start()?;
@@ -163,6 +167,36 @@ impl Simulation {
     pub fn start(&mut self) -> Result<()> {
         self.insert_due()?;
         self.in_pool(|s| s.refresh_forces())
+    }
+
+    /// Worker threads of this run's pool.
+    pub fn threads(&self) -> usize {
+        self.pool
+            .as_ref()
+            .map_or_else(rayon::current_num_threads, |p| p.current_num_threads())
+    }
+
+    /// Advances `n` steps on `few` of the worker threads (all if `few` is 0 or not fewer): for
+    /// the steps during which a partner process (OpenFOAM solving its interval) holds the other
+    /// cores, where more workers would take turns with it and every barrier of the step would
+    /// wait for the one descheduled. The result is the same as `advance(n)`: the force and
+    /// integration loops do not depend on the number of threads.
+    pub fn advance_on_few(&mut self, n: u64, few: usize) -> Result<()> {
+        if n == 0 || few == 0 || few >= self.threads() {
+            return self.advance(n);
+        }
+        if self.pool_few.as_ref().map(|p| p.0) != Some(few) {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(few)
+                .build()
+                .context("cannot start the worker threads")?;
+            self.pool_few = Some((few, Arc::new(pool)));
+        }
+        let all = self.pool.clone();
+        self.pool = self.pool_few.as_ref().map(|p| p.1.clone());
+        let r = self.advance(n);
+        self.pool = all;
+        r
     }
 
     /// Runs `f` inside this run's thread pool (or rayon's global one).
