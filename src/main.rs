@@ -1,10 +1,10 @@
 //! The `foamdem` command: run or check a case.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
-use foamdem::case::{CasePaths, Config, Insertion, RollingSpec};
+use foamdem::case::{CasePaths, Config, RollingSpec};
 use foamdem::dem::contact::EpsdSpec;
-use foamdem::dem::insertion::{region_volume, Template};
+use foamdem::dem::insertion::Template;
 use foamdem::dem::materials::MaterialTable;
 use std::path::PathBuf;
 
@@ -72,52 +72,6 @@ fn run(case: PathBuf) -> Result<()> {
     Ok(())
 }
 
-/// Particles a case will hold (estimated for volume fractions and rates).
-fn particle_estimate(cfg: &Config, templates: &[Template]) -> f64 {
-    cfg.insertion
-        .iter()
-        .map(|ins| {
-            let tpl = |name: &str| {
-                templates
-                    .iter()
-                    .find(|t| t.name == name)
-                    .expect("validated")
-            };
-            match ins {
-                Insertion::Pack { count: Some(c), .. } => *c as f64,
-                Insertion::Pack {
-                    template,
-                    region,
-                    volume_fraction,
-                    ..
-                } => {
-                    volume_fraction.unwrap_or(0.0) * region_volume(region)
-                        / tpl(template).mean_volume()
-                }
-                Insertion::Lattice { count: Some(c), .. } => *c as f64,
-                Insertion::Lattice {
-                    region, spacing, ..
-                } => region_volume(region) / spacing.powi(3),
-                Insertion::Rate {
-                    template,
-                    particles_per_second,
-                    kg_per_second,
-                    start,
-                    end,
-                    ..
-                } => {
-                    let t = tpl(template);
-                    match (particles_per_second, kg_per_second) {
-                        (Some(r), _) => r * (end - start),
-                        (_, Some(r)) => r * (end - start) / (t.density * t.mean_volume()),
-                        _ => 0.0,
-                    }
-                }
-            }
-        })
-        .sum()
-}
-
 fn check(case: PathBuf) -> Result<()> {
     let paths = CasePaths::resolve(&case)?;
     let cfg = Config::load(&paths.json)?;
@@ -137,13 +91,11 @@ fn check(case: PathBuf) -> Result<()> {
     );
     println!("materials: {}", mats.names.join(", "));
     println!("walls: {}", cfg.walls.len());
-    let n = particle_estimate(&cfg, &templates);
-    println!("particles: about {:.0}", n);
+    let est = foamdem::case::preflight::Estimate::of(&cfg)?;
+    println!("particles: about {:.0}", est.particles);
     println!(
         "dt: {:.3e} s, end time {:.3e} s ({:.0} steps)",
-        cfg.dt,
-        cfg.end_time,
-        cfg.end_time / cfg.dt
+        cfg.dt, cfg.end_time, est.steps
     );
     if let Some(tr) = lim.rayleigh {
         println!(
@@ -158,31 +110,24 @@ fn check(case: PathBuf) -> Result<()> {
         lim.contact_time,
         lim.steps_per_contact()
     );
-    // per particle: state arrays ~ 160 B, wall springs 24 B per wall, ~7 listed pairs of ~110 B
-    let per = 160.0 + 24.0 * cfg.walls.len() as f64 + 7.0 * 110.0;
-    println!("memory: about {:.1} MB", n * per / 1e6);
-    if let Some(f) = &cfg.restart.from {
-        let path = paths.case_dir.join(f);
-        foamdem::io::restart::check_header(&path)
-            .with_context(|| format!("{}: restart.from", paths.json.display()))?;
-        println!("restart: resumes from {}", path.display());
+    println!("memory: about {:.1} MB", est.memory / 1e6);
+    // what `run` does before its first step (machine limits, folders, limits, the t = 0
+    // insertions or the restart file), so that `check` refuses what `run` refuses
+    let sim = foamdem::run::prepare(&paths, &cfg)?;
+    match &cfg.restart.from {
+        Some(f) => println!(
+            "restart: resumes from {} at t = {:.6e} s with {} particles",
+            paths.case_dir.join(f).display(),
+            sim.time,
+            sim.particles.len()
+        ),
+        None => println!("inserted at t = 0: {} particles", sim.particles.len()),
     }
     if let Some(c) = &cfg.coupling {
-        let lines = foamdem::coupling::case_check::check_case(
-            &paths.case_dir,
-            &paths.json,
-            c.forces.model_type,
-            c.coupling_time,
-        )?;
+        let lines = foamdem::coupling::case_check::check_case(&paths, &cfg, c)?;
         for l in lines {
             println!("{l}");
         }
-    }
-    for w in cfg.warnings().into_iter().chain(lim.warnings()) {
-        println!("warning: {w}");
-    }
-    if let Some(msg) = lim.refuse(cfg.accept_large_dt) {
-        anyhow::bail!("{}: {msg}", paths.json.display());
     }
     println!("check passed");
     Ok(())

@@ -18,9 +18,15 @@ pub struct RunSummary {
     pub particle_steps_per_second: f64,
 }
 
-/// Builds the run of a case: fresh, or resumed from `restart.from`.
+/// Builds the run of a case: fresh, or resumed from `restart.from`. `foamdem check` calls it
+/// too (and drops the result), so what `run` refuses `check` refuses.
 pub fn prepare(paths: &CasePaths, cfg: &Config) -> Result<Simulation> {
     let file = paths.json.display().to_string();
+    // what the machine must offer (memory, steps, threads, output folders), before building
+    crate::case::preflight::check(paths, cfg)?;
+    for w in cfg.warnings() {
+        eprintln!("warning: {}: {w}", paths.json.display());
+    }
     let limits_sim = Simulation::from_config_unstarted(cfg).context(file.clone())?;
     let lim = &limits_sim.limits;
     if let Some(msg) = lim.refuse(cfg.accept_large_dt) {

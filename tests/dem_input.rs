@@ -41,22 +41,29 @@ fn run(dir: &Path) -> (i32, String) {
     )
 }
 
-/// Runs a broken case: non-zero exit, every expected fragment in the message, no output.
+/// Runs a broken case through `check` and `run`: both exit non-zero with every expected
+/// fragment in the message (what `run` refuses `check` refuses), and no output is written.
 fn expect_error(name: &str, json: &str, fragments: &[&str]) {
     let dir = case_with(name, json);
-    let (code, err) = run(&dir);
-    assert_ne!(code, 0, "{name}: exit code 0; stderr: {err}");
-    assert!(
-        err.contains("DEM/dem.json"),
-        "{name}: message does not name the file: {err}"
-    );
-    for f in fragments {
-        assert!(err.contains(f), "{name}: message lacks `{f}`: {err}");
+    for (what, (code, err)) in [("check", check(&dir)), ("run", run(&dir))] {
+        assert_ne!(code, 0, "{name}: {what}: exit code 0; output: {err}");
+        assert!(
+            err.contains("DEM/dem.json"),
+            "{name}: {what}: message does not name the file: {err}"
+        );
+        for f in fragments {
+            assert!(
+                err.contains(f),
+                "{name}: {what}: message lacks `{f}`: {err}"
+            );
+        }
+        assert!(
+            !dir.join("VTK").exists()
+                && !dir.join("post").exists()
+                && !dir.join("restart").exists(),
+            "{name}: {what}: output written despite the error"
+        );
     }
-    assert!(
-        !dir.join("VTK").exists(),
-        "{name}: output written despite the error"
-    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -378,8 +385,195 @@ fn a_wall_outside_the_domain_is_a_warning() {
     let (code, out) = check(&dir);
     assert_eq!(code, 0, "{out}");
     assert!(
-        out.contains("warning: at `walls[0]`: lies outside the domain"),
+        out.contains("warning: ") && out.contains("at `walls[0]`: lies outside the domain"),
         "{out}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn check_refuses_what_run_refuses() {
+    let json = GOOD.replace(r#""radius": 0.0005"#, r#""radius": 0.02"#);
+    expect_error(
+        "big-radius",
+        &json,
+        &[
+            "at `insertion[0].region`",
+            "expected room for a particle",
+            "diameter 4e-2 m",
+        ],
+    );
+    let json = GOOD.replace(
+        r#""max": [0.01, 0.01, 0.019]"#,
+        r#""max": [0.0008, 0.0008, 0.0018]"#,
+    );
+    expect_error(
+        "small-region",
+        &json,
+        &[
+            "at `insertion[0].region`",
+            "8.000e-4 m across",
+            "diameter 1e-3 m",
+        ],
+    );
+    let json = GOOD.replace(
+        r#""type": "pack", "template": "beads", "count": 50"#,
+        r#""type": "lattice", "template": "beads", "spacing": 0.0005"#,
+    );
+    expect_error(
+        "lattice",
+        &json,
+        &["at `insertion[0].spacing`", "5e-4 m", "diameter 1e-3 m"],
+    );
+    let json = GOOD.replace(r#""count": 50"#, r#""count": 1000000000000"#);
+    expect_error(
+        "huge-count",
+        &json,
+        &[
+            "at `insertion`",
+            "1.000e12 particles",
+            "MB, more than this machine's",
+        ],
+    );
+    let json = GOOD.replace(
+        r#""interval": 1e-5"#,
+        r#""interval": 1e-5, "dir": "DEM/dem.json/VTK""#,
+    );
+    expect_error(
+        "vtk-dir",
+        &json,
+        &["at `output.dir`", "is a file, not a folder"],
+    );
+    let json = GOOD.replace(
+        r#""output": { "interval": 1e-5 }"#,
+        r#""output": { "interval": 1e-5 }, "restart": { "interval": 1e-5, "dir": "DEM/dem.json/r" }"#,
+    );
+    expect_error(
+        "restart-dir",
+        &json,
+        &["at `restart.dir`", "is a file, not a folder"],
+    );
+    let json = GOOD.replace(r#""dt": 2e-6"#, r#""dt": 2e-6, "threads": 1000000"#);
+    expect_error(
+        "threads",
+        &json,
+        &["at `threads`", "1000000", "the CPUs of this machine"],
+    );
+    let json = GOOD.replace(r#""end_time": 2e-5"#, r#""end_time": 1e4"#);
+    expect_error(
+        "steps",
+        &json,
+        &["at `dt`", "5.000e9 steps", "at most 1e9 steps"],
+    );
+}
+
+#[test]
+fn the_memory_estimate_does_not_grow_with_the_number_of_walls() {
+    // 20000 particles and 20 walls: N (160 B state + 7 x 110 B pairs + 3 x 32 B wall contacts)
+    // = 20.52 MB (a particle touches at most about three walls); the old estimate counted
+    // 24 B per wall per particle (28.2 MB)
+    let floors = vec![
+        r#"{ "type": "plane", "point": [0, 0, 0], "normal": [0, 0, 1], "material": "glass" }"#;
+        20
+    ]
+    .join(", ");
+    let json = GOOD
+        .replace(
+            r#""max": [0.01, 0.01, 0.02]"#,
+            r#""max": [0.04, 0.04, 0.04]"#,
+        )
+        .replace(r#""count": 50"#, r#""count": 20000"#)
+        .replace(
+            r#""max": [0.01, 0.01, 0.019]"#,
+            r#""max": [0.04, 0.04, 0.04]"#,
+        )
+        .replace(
+            r#"{ "type": "plane", "point": [0, 0, 0], "normal": [0, 0, 1], "material": "glass" }"#,
+            &floors,
+        );
+    let dir = case_with("memory", &json);
+    let (code, out) = check(&dir);
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("walls: 20"), "{out}");
+    let expected = 20000.0 * (160.0 + 7.0 * 110.0 + 3.0 * 32.0) / 1e6;
+    assert!(
+        out.contains(&format!("memory: about {expected:.1} MB")),
+        "{expected:.1} MB not in: {out}"
+    );
+    assert!(out.contains("inserted at t = 0: 20000 particles"), "{out}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A coupled case folder: the DEM input and OpenFOAM's constant/couplingProperties.
+fn coupled_case(name: &str, dem_extra: &str) -> PathBuf {
+    let json = GOOD.replace(
+        r#""dt": 2e-6"#,
+        &format!(
+            r#""coupling": {{ "coupling_time": 1e-4, "voidage": {{ "model": "centre" }},
+    "forces": {{ "modelType": "B", {dem_extra} "forces": [ {{ "model": "DiFelice" }}, {{ "model": "buoyancy" }} ] }} }},
+  "dt": 2e-6"#
+        ),
+    );
+    let dir = case_with(name, &json);
+    std::fs::create_dir_all(dir.join("constant")).unwrap();
+    std::fs::create_dir_all(dir.join("system")).unwrap();
+    std::fs::write(
+        dir.join("constant/couplingProperties"),
+        "FoamFile { version 2.0; format ascii; class dictionary; object couplingProperties; }\nmodel B;\nrho 1000;\ncouplingTime 1e-4;\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("system/controlDict"),
+        "deltaT 5e-5;\nadjustTimeStep no;\n",
+    )
+    .unwrap();
+    dir
+}
+
+#[test]
+fn check_runs_the_coupled_checks_of_the_handshake() {
+    // hydrostaticInPressure false with no constant/g: consistent, passes
+    let dir = coupled_case("coupled-ok", r#""hydrostaticInPressure": false,"#);
+    let (code, out) = check(&dir);
+    assert_eq!(code, 0, "{out}");
+    assert!(
+        out.contains("coupling: interval 1e-4 s on both sides"),
+        "{out}"
+    );
+    // constant/g present: OpenFOAM's p holds the hydrostatic part, the DEM says it does not
+    std::fs::write(
+        dir.join("constant/g"),
+        "FoamFile { class uniformDimensionedVectorField; object g; }\ndimensions [0 1 -2 0 0 0 0];\nvalue (0 0 -9.81);\n",
+    )
+    .unwrap();
+    let (code, out) = check(&dir);
+    assert_ne!(code, 0, "{out}");
+    assert!(
+        out.contains("hydrostaticInPressure") && out.contains("constant/g present"),
+        "{out}"
+    );
+    std::fs::remove_file(dir.join("constant/g")).unwrap();
+    // a fluid step that does not divide the coupling interval
+    std::fs::write(dir.join("system/controlDict"), "deltaT 3e-5;\n").unwrap();
+    let (code, out) = check(&dir);
+    assert_ne!(code, 0, "{out}");
+    assert!(
+        out.contains("not a whole multiple") && out.contains("deltaT 0.00003"),
+        "{out}"
+    );
+    std::fs::write(dir.join("system/controlDict"), "deltaT 5e-5;\n").unwrap();
+    // a compressed mesh, which the DEM side cannot read
+    let mesh = dir.join("constant/polyMesh");
+    std::fs::create_dir_all(&mesh).unwrap();
+    for f in ["points", "faces", "owner", "neighbour", "boundary"] {
+        std::fs::write(mesh.join(format!("{f}.gz")), b"\x1f\x8b").unwrap();
+    }
+    let (code, out) = check(&dir);
+    assert_ne!(code, 0, "{out}");
+    assert!(out.contains("compressed meshes are not supported"), "{out}");
+    assert!(
+        !dir.join("post").exists() && !dir.join("VTK").exists(),
+        "check wrote output"
     );
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -8,6 +8,7 @@
 //! May import: `dem`, `coupling` (their spec types); nothing in `dem` imports this module.
 
 pub mod build;
+pub mod preflight;
 
 use anyhow::{anyhow, bail, Context, Result};
 use serde::Deserialize;
@@ -384,6 +385,31 @@ impl Config {
                 );
             }
             self.check_region(&format!("{p}.region"), region)?;
+            // the largest particle must fit in the region (and so in the domain)
+            let r = self.template_max_radius(template);
+            let (lo, hi) = region_bounds(region);
+            let room = match region {
+                Region::Box { .. } => (0..3).map(|k| hi[k] - lo[k]).fold(f64::INFINITY, f64::min),
+                Region::Cylinder {
+                    radius, min, max, ..
+                } => (2.0 * radius).min(max - min),
+            };
+            if room < 2.0 * r {
+                bail!(
+                    "at `{p}.region`: {room:.3e} m across at its narrowest: expected room for a particle of \
+                     `templates.{template}` (diameter {:e} m)",
+                    2.0 * r
+                );
+            }
+            if let Insertion::Lattice { spacing, .. } = ins {
+                if *spacing < 2.0 * r {
+                    bail!(
+                        "at `{p}.spacing`: {spacing:e} m: expected at least the diameter {:e} m of \
+                         `templates.{template}` (closer lattice sites overlap)",
+                        2.0 * r
+                    );
+                }
+            }
             match ins {
                 Insertion::Pack {
                     count,

@@ -1,9 +1,13 @@
 //! What `foamdem check` can compare between the DEM's input and the OpenFOAM case before any
 //! run: OpenFOAM's `constant/couplingProperties` (`model`, `couplingTime`) against the DEM's
-//! `coupling.forces.modelType` and `coupling.coupling_time`. The handshake compares them again
-//! at run time (see `link`); this catches the mistake without starting MPI.
+//! `coupling.forces.modelType` and `coupling.coupling_time`, controlDict's deltaT, constant/g
+//! against `gravity`, the mesh as the DEM reads it. The handshake compares them again at run
+//! time (see `link`, `driver`); this catches the mistake without starting MPI.
 
+use crate::case::{CasePaths, Config, CouplingSpec};
 use crate::coupling::forces::ModelType;
+use crate::coupling::mesh::FluidMesh;
+use crate::dem::particles::V3;
 use anyhow::{bail, Context, Result};
 use std::path::Path;
 
@@ -19,8 +23,27 @@ pub struct CouplingProperties {
 /// Reads the top-level entries `model` and `couplingTime` of an OpenFOAM dictionary text
 /// (comments removed; entries inside sub-dictionaries such as FoamFile are skipped).
 pub fn parse_coupling_properties(text: &str, file: &Path) -> Result<CouplingProperties> {
+    let entries = top_level_entries(text);
+    let mut out = CouplingProperties {
+        model: entries.get("model").cloned(),
+        coupling_time: None,
+    };
+    if let Some(v) = entries.get("couplingTime") {
+        out.coupling_time = Some(v.parse().with_context(|| {
+            format!(
+                "{}: couplingTime {v}: expected a number (s)",
+                file.display()
+            )
+        })?);
+    }
+    Ok(out)
+}
+
+/// The top-level `key value;` entries of an OpenFOAM dictionary text, value as written
+/// (comments removed; entries inside sub-dictionaries such as FoamFile are skipped).
+pub fn top_level_entries(text: &str) -> std::collections::BTreeMap<String, String> {
     let text = strip_comments(text);
-    let mut out = CouplingProperties::default();
+    let mut out = std::collections::BTreeMap::new();
     let mut depth = 0usize;
     for stmt in split_statements(&text) {
         let s = stmt.trim();
@@ -32,21 +55,11 @@ pub fn parse_coupling_properties(text: &str, file: &Path) -> Result<CouplingProp
         if depth != 0 {
             continue;
         }
-        let mut words = tail.split_whitespace();
-        match (words.next(), words.next()) {
-            (Some("model"), Some(v)) => out.model = Some(v.to_string()),
-            (Some("couplingTime"), Some(v)) => {
-                out.coupling_time = Some(v.parse().with_context(|| {
-                    format!(
-                        "{}: couplingTime {v}: expected a number (s)",
-                        file.display()
-                    )
-                })?)
-            }
-            _ => {}
+        if let Some((k, v)) = tail.split_once(char::is_whitespace) {
+            out.insert(k.to_string(), v.trim().to_string());
         }
     }
-    Ok(out)
+    out
 }
 
 fn strip_comments(text: &str) -> String {
@@ -80,14 +93,15 @@ fn split_statements(text: &str) -> Vec<String> {
     v
 }
 
-/// Compares `case/constant/couplingProperties` with the DEM's settings; returns the lines to
-/// print, or an error naming both files and both values.
-pub fn check_case(
-    case: &Path,
-    dem_file: &Path,
-    model_type: ModelType,
-    coupling_time: f64,
-) -> Result<Vec<String>> {
+/// What `foamdem check` compares between a coupled case's DEM input and its OpenFOAM files
+/// (what the handshake compares again at run time): `constant/couplingProperties` (model,
+/// couplingTime) against the DEM's; `system/controlDict` deltaT dividing couplingTime;
+/// `constant/g` against `gravity` and `hydrostaticInPressure`; the mesh read as the DEM side
+/// reads it. Returns the lines to print, or an error naming both files and both values.
+pub fn check_case(paths: &CasePaths, cfg: &Config, spec: &CouplingSpec) -> Result<Vec<String>> {
+    let case = &paths.case_dir;
+    let dem_file = &paths.json;
+    let mut lines = Vec::new();
     let file = case.join("constant").join("couplingProperties");
     let Ok(text) = std::fs::read_to_string(&file) else {
         return Ok(vec![format!(
@@ -97,11 +111,10 @@ pub fn check_case(
         )]);
     };
     let props = parse_coupling_properties(&text, &file)?;
-    let mine = match model_type {
+    let mine = match spec.forces.model_type {
         ModelType::A => "A",
         ModelType::B => "B",
     };
-    let mut lines = Vec::new();
     match props.model.as_deref() {
         // demPimpleFoam requires the entry; the function object would take A
         None => bail!(
@@ -125,6 +138,7 @@ pub fn check_case(
             file.display()
         )),
     }
+    let coupling_time = spec.coupling_time;
     if let Some(ct) = props.coupling_time {
         let rel = (ct - coupling_time).abs() / ct.abs().max(1e-300);
         if !(rel <= 1e-9) {
@@ -136,8 +150,109 @@ pub fn check_case(
             );
         }
         lines.push(format!("coupling: interval {ct:e} s on both sides"));
+        // the function object's own rule: a fixed fluid step dividing the interval
+        let control = case.join("system").join("controlDict");
+        if let Ok(text) = std::fs::read_to_string(&control) {
+            let e = top_level_entries(&text);
+            if let Some(dt) = e.get("deltaT").and_then(|v| v.parse::<f64>().ok()) {
+                let ratio = ct / dt;
+                if ratio.round() < 1.0 || (ratio - ratio.round()).abs() > 1e-6 * ratio {
+                    bail!(
+                        "{}: couplingTime {ct} s is not a whole multiple of {} deltaT {dt} s \
+                         (ratio {ratio}): expected deltaT = couplingTime / N for a whole N",
+                        file.display(),
+                        control.display()
+                    );
+                }
+            }
+            if matches!(
+                e.get("adjustTimeStep").map(String::as_str),
+                Some("yes" | "on" | "true")
+            ) {
+                bail!(
+                    "{}: adjustTimeStep on: expected off in a coupled run (the fluid step must be \
+                     fixed and divide couplingTime)",
+                    control.display()
+                );
+            }
+        }
+    }
+    // OpenFOAM's gravity: constant/g if present (demPimpleFoam's p then holds the hydrostatic
+    // part), else none
+    let g_file = case.join("constant").join("g");
+    let of_g = match std::fs::read_to_string(&g_file) {
+        Ok(text) => read_g(&text).with_context(|| format!("{}", g_file.display()))?,
+        Err(_) => [0.0; 3],
+    };
+    check_gravity(
+        &dem_file.display().to_string(),
+        &of_g,
+        &V3::from(cfg.gravity),
+        spec.forces.hydrostatic_in_pressure,
+    )?;
+    // the mesh as the DEM side reads it (a compressed or incomplete mesh fails here)
+    let has_mesh = case.join("constant").join("polyMesh").is_dir()
+        || case
+            .join("processor0")
+            .join("constant")
+            .join("polyMesh")
+            .is_dir();
+    if has_mesh {
+        let mesh = FluidMesh::read(case).with_context(|| {
+            format!(
+                "{}: the DEM side reads the mesh of the case {}",
+                dem_file.display(),
+                case.display()
+            )
+        })?;
+        lines.push(format!(
+            "coupling: mesh of {} cells on {} rank(s) read",
+            mesh.n_cells(),
+            mesh.n_ranks()
+        ));
     }
     Ok(lines)
+}
+
+/// The `value (x y z)` of OpenFOAM's constant/g [m/s^2].
+fn read_g(text: &str) -> Result<[f64; 3]> {
+    let e = top_level_entries(text);
+    let v = e
+        .get("value")
+        .ok_or_else(|| anyhow::anyhow!("no `value` entry: expected `value (gx gy gz);`"))?;
+    let nums: Vec<f64> = v
+        .trim_matches(|c| c == '(' || c == ')' || char::is_whitespace(c))
+        .split_whitespace()
+        .map(|w| w.parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| anyhow::anyhow!("value {v}: expected `(gx gy gz)` in m/s^2"))?;
+    let g: [f64; 3] = nums
+        .try_into()
+        .map_err(|_| anyhow::anyhow!("value {v}: expected three numbers"))?;
+    Ok(g)
+}
+
+/// OpenFOAM's pressure holds the hydrostatic part exactly when it has `constant/g`; the DEM's
+/// force set must agree (`hydrostaticInPressure`), and both sides must use the same gravity.
+pub fn check_gravity(file: &str, of_g: &[f64; 3], dem_g: &V3, hydrostatic: bool) -> Result<()> {
+    let g = V3::new(of_g[0], of_g[1], of_g[2]);
+    let of_has_g = g.norm() > 0.0;
+    if of_has_g && (g - dem_g).norm() > 1e-9 * dem_g.norm().max(1.0) {
+        bail!(
+            "{file}: at `gravity`: {:?} but OpenFOAM's constant/g is {:?}: expected the same gravity on both sides",
+            dem_g.as_slice(),
+            of_g
+        );
+    }
+    if of_has_g != hydrostatic {
+        bail!(
+            "{file}: at `coupling.forces.hydrostaticInPressure`: {hydrostatic}, but OpenFOAM's p {} the hydrostatic part ({}): expected {}",
+            if of_has_g { "includes" } else { "excludes" },
+            if of_has_g { "constant/g present" } else { "no constant/g" },
+            if of_has_g { "true (and no buoyancy force)" } else { "false, with a buoyancy force" }
+        );
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -150,7 +150,7 @@ impl<'a> Coupling<'a> {
             hs.n_of_ranks, n_cells, hs.model, hs.fluid_steps_per_coupling, hs.dem_steps_per_coupling
         );
         report_binding();
-        check_gravity(
+        crate::coupling::case_check::check_gravity(
             &file,
             &hs.gravity,
             &sim.gravity,
@@ -521,34 +521,11 @@ fn pressure_model(m: ModelType) -> PressureModel {
     }
 }
 
-/// OpenFOAM's pressure holds the hydrostatic part exactly when it has `constant/g`; the DEM's
-/// force set must agree (`hydrostaticInPressure`), and both sides must use the same gravity.
-fn check_gravity(file: &str, of_g: &[f64; 3], dem_g: &V3, hydrostatic: bool) -> Result<()> {
-    let g = V3::new(of_g[0], of_g[1], of_g[2]);
-    let of_has_g = g.norm() > 0.0;
-    if of_has_g && (g - dem_g).norm() > 1e-9 * dem_g.norm().max(1.0) {
-        anyhow::bail!(
-            "{file}: at `gravity`: {:?} but OpenFOAM's constant/g is {:?}: expected the same gravity on both sides",
-            dem_g.as_slice(),
-            of_g
-        );
-    }
-    if of_has_g != hydrostatic {
-        anyhow::bail!(
-            "{file}: at `coupling.forces.hydrostaticInPressure`: {hydrostatic}, but OpenFOAM's p {} the hydrostatic part ({}): expected {}",
-            if of_has_g { "includes" } else { "excludes" },
-            if of_has_g { "constant/g present" } else { "no constant/g" },
-            if of_has_g { "true (and no buoyancy force)" } else { "false, with a buoyancy force" }
-        );
-    }
-    Ok(())
-}
-
 /// Says how many CPUs the DEM may use: OpenMPI binds each process of a job of 2 processes or
 /// fewer to one core by default, and the DEM's pool then has one thread.
 fn report_binding() {
     let allowed = std::thread::available_parallelism().map_or(1, |n| n.get());
-    if let Some(online) = online_cpus() {
+    if let Some(online) = crate::case::preflight::online_cpus() {
         if allowed < online {
             eprintln!(
                 "coupled: this process may use {allowed} of the machine's {online} CPUs (bound by mpirun): the DEM's threads share them"
@@ -557,39 +534,13 @@ fn report_binding() {
     }
 }
 
-/// The number of online CPUs, from /sys/devices/system/cpu/online ("0-3,6").
-fn online_cpus() -> Option<usize> {
-    let s = std::fs::read_to_string("/sys/devices/system/cpu/online").ok()?;
-    count_cpu_list(s.trim())
-}
-
-/// CPUs in a kernel CPU list such as "0-3,6".
-fn count_cpu_list(s: &str) -> Option<usize> {
-    let mut n = 0;
-    for part in s.split(',').filter(|p| !p.is_empty()) {
-        n += match part.split_once('-') {
-            Some((a, b)) => {
-                b.parse::<usize>()
-                    .ok()?
-                    .checked_sub(a.parse::<usize>().ok()?)?
-                    + 1
-            }
-            None => {
-                part.parse::<usize>().ok()?;
-                1
-            }
-        };
-    }
-    Some(n)
-}
-
 #[cfg(test)]
 mod cpu_list_tests {
     #[test]
     fn kernel_cpu_lists_count() {
-        assert_eq!(super::count_cpu_list("0-1"), Some(2));
-        assert_eq!(super::count_cpu_list("0-3,6,8-9"), Some(7));
-        assert_eq!(super::count_cpu_list("0"), Some(1));
-        assert_eq!(super::count_cpu_list("x"), None);
+        assert_eq!(crate::case::preflight::count_cpu_list("0-1"), Some(2));
+        assert_eq!(crate::case::preflight::count_cpu_list("0-3,6,8-9"), Some(7));
+        assert_eq!(crate::case::preflight::count_cpu_list("0"), Some(1));
+        assert_eq!(crate::case::preflight::count_cpu_list("x"), None);
     }
 }
