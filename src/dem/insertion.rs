@@ -2,8 +2,15 @@
 //! or cylinder region at t = 0, a reproducible lattice, and insertion at a rate (particles or kg
 //! per second) into a region over a time window. New particles never overlap each other,
 //! existing particles or walls.
+//!
+//! At a region face a sphere's centre stays one radius inside (so next to a wall the first
+//! layer touches the wall, as in a poured bed). Where a region face lies on a periodic face of
+//! the domain the packing continues through it: no margin there, overlaps tested by minimum
+//! image (images of the spheres near the face are kept in the overlap grid), a lattice's
+//! spacing along an axis the region spans periodically rounded up to divide the period.
 
 use crate::dem::materials::MaterialTable;
+use crate::dem::neighbours::Domain;
 use crate::dem::particles::{Particles, V3};
 use crate::dem::rng::Rng;
 use crate::dem::spec::{Axis, Vec3};
@@ -285,16 +292,84 @@ pub fn region_volume(r: &Region) -> f64 {
     }
 }
 
-/// A random point where a sphere of radius r lies wholly inside the region; None if it cannot fit.
-fn sample_in_region(reg: &Region, r: f64, rng: &mut Rng) -> Option<V3> {
+/// Where a region's faces lie on periodic faces of the domain (per axis: low face, high
+/// face), so that spheres continue through them; and the domain, to wrap into.
+#[derive(Debug, Clone, Copy)]
+pub struct Seams {
+    pub lo: [bool; 3],
+    pub hi: [bool; 3],
+    pub domain: Domain,
+}
+
+impl Seams {
+    /// The seams of region `reg` in `dom` (a cylinder's only along its axis).
+    pub fn of(reg: &Region, dom: &Domain) -> Seams {
+        let (lo, hi) = region_bounds(reg);
+        let along = |k: usize| match reg {
+            Region::Box { .. } => true,
+            Region::Cylinder { axis, .. } => axis.index() == k,
+        };
+        let tol = |k: usize| 1e-9 * (dom.max[k] - dom.min[k]);
+        Seams {
+            lo: std::array::from_fn(|k| {
+                dom.periodic[k] && along(k) && lo[k] <= dom.min[k] + tol(k)
+            }),
+            hi: std::array::from_fn(|k| {
+                dom.periodic[k] && along(k) && hi[k] >= dom.max[k] - tol(k)
+            }),
+            domain: *dom,
+        }
+    }
+
+    /// The margins of a sphere of radius r from the region's low and high face along axis k.
+    fn margins(&self, k: usize, r: f64) -> (f64, f64) {
+        (
+            if self.lo[k] { 0.0 } else { r },
+            if self.hi[k] { 0.0 } else { r },
+        )
+    }
+
+    /// The shifts (multiples of the period) that bring x[k] into [a, b], along axis k.
+    fn shifts(&self, k: usize, x: f64, a: f64, b: f64, out: &mut Vec<f64>) {
+        out.clear();
+        let l = self.domain.max[k] - self.domain.min[k];
+        let all: &[f64] = if self.domain.periodic[k] {
+            &[0.0, 1.0, -1.0]
+        } else {
+            &[0.0]
+        };
+        for s in all {
+            let y = x + s * l;
+            if y >= a && y <= b {
+                out.push(s * l);
+            }
+        }
+    }
+}
+
+/// A random point where a sphere of radius r lies wholly inside the region (or continues
+/// through its seams); None if it cannot fit.
+fn sample_in_region(reg: &Region, r: f64, rng: &mut Rng, seams: &Seams) -> Option<V3> {
+    let mut p = sample_unwrapped(reg, r, rng, seams)?;
+    // (a region reaching beyond a periodic face; a point inside is left to the last bit)
+    if (0..3).any(|k| {
+        seams.domain.periodic[k] && !(p[k] >= seams.domain.min[k] && p[k] < seams.domain.max[k])
+    }) {
+        seams.domain.wrap(&mut p);
+    }
+    Some(p)
+}
+
+fn sample_unwrapped(reg: &Region, r: f64, rng: &mut Rng, seams: &Seams) -> Option<V3> {
     match reg {
         Region::Box { min, max } => {
             let mut p = V3::zeros();
             for k in 0..3 {
-                if max[k] - min[k] < 2.0 * r {
+                let (a, b) = seams.margins(k, r);
+                if max[k] - min[k] < a + b {
                     return None;
                 }
-                p[k] = rng.range(min[k] + r, max[k] - r);
+                p[k] = rng.range(min[k] + a, max[k] - b);
             }
             Some(p)
         }
@@ -305,10 +380,11 @@ fn sample_in_region(reg: &Region, r: f64, rng: &mut Rng) -> Option<V3> {
             min,
             max,
         } => {
-            if radius < &r || max - min < 2.0 * r {
+            let a = axis.index();
+            let (ma, mb) = seams.margins(a, r);
+            if radius < &r || max - min < ma + mb {
                 return None;
             }
-            let a = axis.index();
             let (u, v) = axis.others();
             let rr = radius - r;
             loop {
@@ -316,7 +392,7 @@ fn sample_in_region(reg: &Region, r: f64, rng: &mut Rng) -> Option<V3> {
                 let dv = rng.range(-rr, rr);
                 if du * du + dv * dv <= rr * rr {
                     let mut p = V3::zeros();
-                    p[a] = rng.range(min + r, max - r);
+                    p[a] = rng.range(min + ma, max - mb);
                     p[u] = centre[0] + du;
                     p[v] = centre[1] + dv;
                     return Some(p);
@@ -326,11 +402,12 @@ fn sample_in_region(reg: &Region, r: f64, rng: &mut Rng) -> Option<V3> {
     }
 }
 
-fn inside_region(reg: &Region, p: &V3, r: f64) -> bool {
+fn inside_region(reg: &Region, p: &V3, r: f64, seams: &Seams) -> bool {
     match reg {
-        Region::Box { min, max } => {
-            (0..3).all(|k| p[k] - r >= min[k] - 1e-15 && p[k] + r <= max[k] + 1e-15)
-        }
+        Region::Box { min, max } => (0..3).all(|k| {
+            let (a, b) = seams.margins(k, r);
+            p[k] - a >= min[k] - 1e-15 && p[k] + b <= max[k] + 1e-15
+        }),
         Region::Cylinder {
             axis,
             centre,
@@ -342,7 +419,8 @@ fn inside_region(reg: &Region, p: &V3, r: f64) -> bool {
             let (u, v) = axis.others();
             let du = p[u] - centre[0];
             let dv = p[v] - centre[1];
-            p[a] - r >= *min && p[a] + r <= *max && (du * du + dv * dv).sqrt() + r <= *radius
+            let (ma, mb) = seams.margins(a, r);
+            p[a] - ma >= *min && p[a] + mb <= *max && (du * du + dv * dv).sqrt() + r <= *radius
         }
     }
 }
@@ -371,6 +449,25 @@ impl OverlapGrid {
         let k = self.key(&p);
         self.cells.entry(k).or_default().push((p, r));
     }
+
+    /// Inserts the sphere and those of its periodic images that lie within `reach` of the
+    /// region's bounds `lo`, `hi` (across a seam they are the neighbours a new sphere sees).
+    fn insert_images(&mut self, p: V3, r: f64, seams: &Seams, bounds: &(Vec3, Vec3), reach: f64) {
+        let (lo, hi) = bounds;
+        let mut sh: [Vec<f64>; 3] = Default::default();
+        for k in 0..3 {
+            let mut out = Vec::with_capacity(3);
+            seams.shifts(k, p[k], lo[k] - reach, hi[k] + reach, &mut out);
+            sh[k] = out;
+        }
+        for sx in &sh[0] {
+            for sy in &sh[1] {
+                for sz in &sh[2] {
+                    self.insert(p + V3::new(*sx, *sy, *sz), r);
+                }
+            }
+        }
+    }
     /// True when a sphere (p, r) overlaps a stored sphere; valid for r <= size/2 and stored radii <= size/2.
     fn overlaps(&self, p: &V3, r: f64) -> bool {
         let (a, b, c) = self.key(p);
@@ -379,7 +476,9 @@ impl OverlapGrid {
                 for k in c - 1..=c + 1 {
                     if let Some(v) = self.cells.get(&(i, j, k)) {
                         for (q, rq) in v {
-                            let d = r + rq;
+                            // touching is not overlapping, to round-off (a lattice beside
+                            // another at spacing = diameter)
+                            let d = (r + rq) * (1.0 - 1e-12);
                             if (p - q).norm_squared() < d * d {
                                 return true;
                             }
@@ -396,18 +495,22 @@ fn touches_wall(walls: &[Wall], p: &V3, r: f64) -> bool {
     walls.iter().any(|w| w.contact(p, r).is_some())
 }
 
-/// Grid of the particles already present near a region (expanded by the largest radius).
-fn grid_with_existing(parts: &Particles, reg: &Region, r_new_max: f64) -> OverlapGrid {
+/// Grid of the particles already present near a region (expanded by the largest diameter),
+/// with their periodic images there; and that reach.
+fn grid_with_existing(
+    parts: &Particles,
+    reg: &Region,
+    r_new_max: f64,
+    seams: &Seams,
+) -> (OverlapGrid, f64) {
     let rmax = parts.max_radius().max(r_new_max);
     let mut g = OverlapGrid::new(2.0 * rmax * 1.0001);
-    let (lo, hi) = region_bounds(reg);
+    let bounds = region_bounds(reg);
+    let reach = 2.0 * rmax;
     for i in 0..parts.len() {
-        let x = &parts.x[i];
-        if (0..3).all(|k| x[k] >= lo[k] - 2.0 * rmax && x[k] <= hi[k] + 2.0 * rmax) {
-            g.insert(*x, parts.radius[i]);
-        }
+        g.insert_images(parts.x[i], parts.radius[i], seams, &bounds, reach);
     }
-    g
+    (g, reach)
 }
 
 /// Runtime state of one insertion command.
@@ -470,6 +573,7 @@ impl Inserter {
         parts: &mut Particles,
         templates: &[Template],
         walls: &[Wall],
+        dom: &Domain,
     ) -> Result<usize> {
         if self.done {
             return Ok(0);
@@ -487,7 +591,10 @@ impl Inserter {
                 let v = velocity.map(V3::from).unwrap_or_else(V3::zeros);
                 let target_volume = volume_fraction.map(|f| f * region_volume(&region));
                 let target_count = count.unwrap_or(usize::MAX);
-                let mut grid = grid_with_existing(parts, &region, tpl.max_radius());
+                let seams = Seams::of(&region, dom);
+                let bounds = region_bounds(&region);
+                let (mut grid, reach) =
+                    grid_with_existing(parts, &region, tpl.max_radius(), &seams);
                 let mut placed = 0usize;
                 let mut volume = 0.0;
                 let mut misses = 0usize;
@@ -497,7 +604,7 @@ impl Inserter {
                         .map(|tv| volume + 0.5 * sphere_volume(r) < tv)
                         .unwrap_or(true)
                 {
-                    let Some(p) = sample_in_region(&region, r, &mut self.rng) else {
+                    let Some(p) = sample_in_region(&region, r, &mut self.rng, &seams) else {
                         bail!(
                             "insertion[{index}]: a particle of radius {r:e} m does not fit in the region: expected a region larger than the particle diameter"
                         );
@@ -517,7 +624,7 @@ impl Inserter {
                         continue;
                     }
                     misses = 0;
-                    grid.insert(p, r);
+                    grid.insert_images(p, r, &seams, &bounds, reach);
                     parts.push(p, v, r, tpl.density, tpl.material);
                     self.inserted += 1;
                     self.inserted_mass += *parts.mass.last().unwrap();
@@ -541,24 +648,36 @@ impl Inserter {
                     bail!("insertion[{index}].spacing: {spacing:e} m: expected at least the particle diameter {:e} m", 2.0 * r);
                 }
                 let (lo, hi) = region_bounds(&region);
-                let n: Vec<usize> = (0..3)
+                let seams = Seams::of(&region, dom);
+                let mut n: Vec<usize> = (0..3)
                     .map(|k| ((hi[k] - lo[k]) / spacing).floor().max(0.0) as usize)
                     .collect();
+                // along an axis the region spans periodically the lattice continues through the
+                // seam: as many sites as fit, the spacing stretched to divide the period
+                let mut step = [spacing; 3];
+                for k in 0..3 {
+                    if seams.lo[k] && seams.hi[k] {
+                        let l = hi[k] - lo[k];
+                        n[k] = (l / spacing * (1.0 + 1e-12)).floor().max(1.0) as usize;
+                        step[k] = l / n[k] as f64;
+                    }
+                }
                 let limit = count.unwrap_or(usize::MAX);
                 // sites taken by particles already present (an earlier insertion) are skipped,
                 // as a pack skips them: no insertion places a particle into another
-                let grid = grid_with_existing(parts, &region, r);
+                let (grid, _) = grid_with_existing(parts, &region, r, &seams);
                 let mut taken = 0usize;
                 let mut placed = 0;
                 'outer: for kz in 0..n[2] {
                     for ky in 0..n[1] {
                         for kx in 0..n[0] {
                             let p = V3::new(
-                                lo[0] + (kx as f64 + 0.5) * spacing,
-                                lo[1] + (ky as f64 + 0.5) * spacing,
-                                lo[2] + (kz as f64 + 0.5) * spacing,
+                                lo[0] + (kx as f64 + 0.5) * step[0],
+                                lo[1] + (ky as f64 + 0.5) * step[1],
+                                lo[2] + (kz as f64 + 0.5) * step[2],
                             );
-                            if !inside_region(&region, &p, r) || touches_wall(walls, &p, r) {
+                            if !inside_region(&region, &p, r, &seams) || touches_wall(walls, &p, r)
+                            {
                                 continue;
                             }
                             if placed >= limit {
@@ -613,7 +732,10 @@ impl Inserter {
                 self.next_time = (self.next_time + (end - start) / 200.0).max(t + dt);
                 let tt = t.min(end) - start;
                 let v = velocity.map(V3::from).unwrap_or_else(V3::zeros);
-                let mut grid = grid_with_existing(parts, &region, tpl.max_radius());
+                let seams = Seams::of(&region, dom);
+                let bounds = region_bounds(&region);
+                let (mut grid, reach) =
+                    grid_with_existing(parts, &region, tpl.max_radius(), &seams);
                 let mut placed = 0;
                 let mut misses = 0;
                 loop {
@@ -626,7 +748,7 @@ impl Inserter {
                         break;
                     }
                     let r = tpl.sample_radius(&mut self.rng);
-                    let Some(p) = sample_in_region(&region, r, &mut self.rng) else {
+                    let Some(p) = sample_in_region(&region, r, &mut self.rng, &seams) else {
                         bail!("insertion[{index}]: a particle of radius {r:e} m does not fit in the region");
                     };
                     if grid.overlaps(&p, r) || touches_wall(walls, &p, r) {
@@ -645,7 +767,7 @@ impl Inserter {
                         continue;
                     }
                     misses = 0;
-                    grid.insert(p, r);
+                    grid.insert_images(p, r, &seams, &bounds, reach);
                     parts.push(p, v, r, tpl.density, tpl.material);
                     self.inserted += 1;
                     self.inserted_mass += *parts.mass.last().unwrap();

@@ -149,6 +149,7 @@ impl Simulation {
                 &mut self.particles,
                 &self.templates,
                 &self.walls,
+                &self.domain,
             )?;
         }
         // a bed built from many insertions should not pay for them every step after
