@@ -154,7 +154,11 @@ pub fn take_mean_drag(sim: &mut Simulation) -> Option<Vec<V3>> {
     Some(impulse.iter().map(|j| j / span).collect())
 }
 
-/// Advances the DEM over one coupling interval, fluid forces held.
+/// Advances the DEM over one coupling interval, fluid forces held; the positions are then
+/// wrapped into the domain along periodic axes, so the locator finds every particle in the
+/// fluid mesh (between neighbour builds a particle may have drifted beyond a periodic face).
 pub fn advance(sim: &mut Simulation, steps: u64) -> Result<()> {
-    sim.advance(steps)
+    sim.advance(steps)?;
+    sim.wrap_into_domain();
+    Ok(())
 }

@@ -231,6 +231,32 @@ impl Simulation {
         mean
     }
 
+    /// Wraps every position into the box along the periodic axes, as a neighbour build does,
+    /// between builds: for a caller that needs positions inside the domain (the coupling
+    /// locates particles in the fluid mesh every exchange; between builds a particle may sit
+    /// beyond a periodic face). The position at the last build moves with it, so the skin
+    /// check (and so when the next build comes) is unchanged; pairs use the minimum image.
+    pub fn wrap_into_domain(&mut self) {
+        if !self.domain.periodic.iter().any(|p| *p) {
+            return;
+        }
+        let dom = self.domain;
+        let have_x0 = self.nbr.x0.len() == self.particles.len();
+        for i in 0..self.particles.len() {
+            let x = &mut self.particles.x[i];
+            let outside =
+                (0..3).any(|k| dom.periodic[k] && !(x[k] >= dom.min[k] && x[k] < dom.max[k]));
+            if outside {
+                let before = *x;
+                dom.wrap(x);
+                if have_x0 {
+                    let shift = *x - before;
+                    self.nbr.x0[i] += shift;
+                }
+            }
+        }
+    }
+
     /// Steps left to reach `end_time`.
     pub fn steps_to_end(&self) -> u64 {
         ((self.end_time - self.time) / self.dt).round().max(0.0) as u64
