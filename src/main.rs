@@ -166,11 +166,10 @@ fn check(case: PathBuf) -> Result<()> {
     // per particle: state arrays ~ 160 B, wall springs 24 B per wall, ~7 listed pairs of ~110 B
     let per = 160.0 + 24.0 * cfg.walls.len() as f64 + 7.0 * 110.0;
     println!("memory: about {:.1} MB", n * per / 1e6);
-    if let Some(f) = &cfg.restart.from {
-        let path = paths.case_dir.join(f);
-        foamdem::io::restart::check_header(&path)
-            .with_context(|| format!("{}: restart.from", paths.json.display()))?;
-        println!("restart: resumes from {}", path.display());
+    if let Some(line) = foamdem::run::check_restart(&paths, &cfg)
+        .with_context(|| format!("{}: restart.from", paths.json.display()))?
+    {
+        println!("{line}");
     }
     if let Some(c) = &cfg.coupling {
         let lines = foamdem::coupling::case_check::check_case(

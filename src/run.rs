@@ -83,6 +83,23 @@ pub fn prepare(paths: &CasePaths, cfg: &Config) -> Result<Simulation> {
     }
 }
 
+/// What `foamdem check` says of `restart.from`: the file's integrity and that it belongs to
+/// this case (the same comparison as the resume, on a run built but not started).
+pub fn check_restart(paths: &CasePaths, cfg: &Config) -> Result<Option<String>> {
+    let Some(f) = &cfg.restart.from else {
+        return Ok(None);
+    };
+    let path = paths.case_dir.join(f);
+    let mut sim = Simulation::from_config_unstarted(cfg)?;
+    restart::read_accepting(&mut sim, &path, &cfg.restart.accept_changes)?;
+    Ok(Some(format!(
+        "restart: resumes from {} at step {} (t = {:.6e} s)",
+        path.display(),
+        sim.step,
+        sim.time
+    )))
+}
+
 /// Whether `name` is one the run loop gives restart files (`restart_` and 12 digits, `.bin`)
 /// or a temporary of one.
 fn is_restart_file(name: &str) -> bool {
@@ -194,8 +211,9 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
     sim.take_wall_loads();
     let mut prog = Progress::new(cfg.output.progress_seconds, sim.step);
     let start_step = sim.step;
-    // steps per call of `advance`: at most 200, and about 50 ms of work, so progress lines
-    // and a stop request are seen soon (how a run is cut into calls changes no result)
+    // steps per call of `advance`: at most 200, and about 0.25 s of work, so progress lines
+    // and a stop request are seen soon (how a run is cut into calls changes no result; each
+    // call costs one integration pass more: about 1% with 20 steps a call)
     let mut chunk = 1u64;
     let mut stop = crate::signals::requested();
     while sim.step < end_step && stop.is_none() {
@@ -208,7 +226,7 @@ pub fn run_dem(paths: &CasePaths, cfg: &Config) -> Result<RunSummary> {
         let t0 = std::time::Instant::now();
         sim.advance(n)?;
         let per_step = t0.elapsed().as_secs_f64() / n as f64;
-        chunk = ((0.05 / per_step.max(1e-9)) as u64).clamp(1, 200);
+        chunk = ((0.25 / per_step.max(1e-9)) as u64).clamp(1, 200);
         prog.add(n, sim.particles.len());
         if let (Some(v), Some(e)) = (vtk.as_mut(), out_every) {
             if sim.step % e == 0 {

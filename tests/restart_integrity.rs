@@ -249,3 +249,43 @@ fn a_new_end_time_resumes_to_the_state_of_an_uninterrupted_run() {
         "the resumed run's final restart file differs from the uninterrupted run's"
     );
 }
+
+/// `foamdem check` compares the restart file with the case as `run` does: a file of the
+/// case passes, one of an edited case fails listing the difference.
+#[test]
+fn check_catches_what_the_resume_refuses() {
+    let (_, good) = written();
+    let dir = case_dir("check", &case_json(1.0, r#""from": "r.bin""#));
+    std::fs::write(dir.join("r.bin"), &good).unwrap();
+    let check = || {
+        let out = Command::new(foamdem())
+            .arg("check")
+            .arg(&dir)
+            .output()
+            .unwrap();
+        (
+            out.status.success(),
+            String::from_utf8_lossy(&out.stdout).into_owned()
+                + &String::from_utf8_lossy(&out.stderr),
+        )
+    };
+    let (ok, text) = check();
+    assert!(
+        ok && text.contains("resumes from") && text.contains("at step 2000"),
+        "{text}"
+    );
+    std::fs::write(
+        dir.join("DEM/dem.json"),
+        case_json(1.0, r#""from": "r.bin""#)
+            .replace("\"dt\": 2e-6,", "\"dt\": 2e-6, \"gravity\": [0, 0, -1.62],"),
+    )
+    .unwrap();
+    let (ok, text) = check();
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(!ok, "{text}");
+    assert!(
+        text.contains("r.bin")
+            && text.contains("gravity: restart file [0.0, 0.0, -9.81], case [0.0, 0.0, -1.62]"),
+        "{text}"
+    );
+}
