@@ -289,3 +289,74 @@ fn check_catches_what_the_resume_refuses() {
         "{text}"
     );
 }
+
+/// Files with valid checksums whose content does not fit together (made by something other
+/// than foamdem, or by a bug) are refused naming the file and section, never a panic.
+#[test]
+fn inconsistent_content_with_valid_checksums_is_refused() {
+    let cfg = Config::parse(&case_json(1.0, ""), "test").unwrap();
+    let mut sim = Simulation::from_config(&cfg).unwrap();
+    sim.advance(2000).unwrap();
+    let n = sim.particles.len() as u32;
+    let dir = std::env::temp_dir().join(format!("foamdem-crafted-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("crafted.bin");
+    type Edit = fn(&mut Simulation, u32);
+    let edits: [(&str, &str, Edit); 12] = [
+        ("neighbours", "pair beyond the particles", |s, n| {
+            s.nbr.pairs[0][1] = n + 5
+        }),
+        ("neighbours", "offset beyond the pairs", |s, _| {
+            *s.nbr.first.last_mut().unwrap() += 7
+        }),
+        ("neighbours", "a spring short", |s, _| {
+            s.nbr.shear.pop();
+        }),
+        ("neighbours", "slabs ending early", |s, _| {
+            *s.nbr.slab_start.last_mut().unwrap() -= 1
+        }),
+        ("neighbours", "positions at the build short", |s, _| {
+            s.nbr.x0.pop();
+        }),
+        ("particles", "material 99", |s, _| {
+            s.particles.material[3] = 99
+        }),
+        ("particles", "a NaN position", |s, _| {
+            s.particles.x[4][2] = f64::NAN
+        }),
+        ("particles", "a negative radius", |s, _| {
+            s.particles.radius[5] = -1e-3
+        }),
+        ("particles", "a column short", |s, _| {
+            s.particles.v.pop();
+        }),
+        ("wall contacts", "wall 99", |s, _| {
+            s.wall_contacts.element[0].wall = 99
+        }),
+        ("wall contacts", "offsets short", |s, _| {
+            s.wall_contacts.first.pop();
+        }),
+        ("neighbours", "neighbour skin zero", |s, _| s.nbr.skin = 0.0),
+    ];
+    for (section, what, edit) in edits {
+        let mut crafted = Simulation::from_config_unstarted(&cfg).unwrap();
+        std::fs::write(&file, restart::to_bytes(&sim)).unwrap();
+        restart::read(&mut crafted, &file).unwrap();
+        edit(&mut crafted, n);
+        let bytes = restart::to_bytes(&crafted);
+        let e = load_error(&cfg, &file, &bytes).unwrap_or_else(|| panic!("{what}: loaded"));
+        assert!(e.contains("crafted.bin"), "{what}: {e}");
+        // (the skin is part of the identity too, which is compared first)
+        let section = if what.contains("skin") {
+            "identity"
+        } else {
+            section
+        };
+        assert!(
+            e.contains(&format!("section `{section}`"))
+                || (section == "identity" && e.contains("neighbours.skin")),
+            "{what}: {e}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -691,15 +691,34 @@ pub fn read_accepting(sim: &mut Simulation, path: &Path, accept: &[String]) -> R
         }
     }
     drop(core);
-    if p.material
-        .iter()
-        .any(|m| *m as usize >= sim.materials.len())
-    {
-        bail!(
-            "{}: a particle's material index is beyond the case's {} materials",
-            r.at(),
-            sim.materials.len()
-        );
+    // every value the step divides by or indexes with (a file with valid checksums may still
+    // have been made by something other than foamdem)
+    for i in 0..n {
+        let bad = if p.material[i] as usize >= sim.materials.len() {
+            Some(format!(
+                "material index {} beyond the case's {} materials",
+                p.material[i],
+                sim.materials.len()
+            ))
+        } else if [p.x[i], p.v[i], p.w[i], p.f[i], p.t[i]]
+            .iter()
+            .any(|v| !v.iter().all(|c| c.is_finite()))
+        {
+            Some("a position, velocity, spin, force or torque that is not finite".into())
+        } else if [p.radius[i], p.mass[i], p.inv_mass[i], p.inv_inertia[i]]
+            .iter()
+            .any(|&v| !(v.is_finite() && v > 0.0))
+        {
+            Some(format!(
+                "radius {:e}, mass {:e}, inverse mass {:e}, inverse inertia {:e}: expected finite and positive",
+                p.radius[i], p.mass[i], p.inv_mass[i], p.inv_inertia[i]
+            ))
+        } else {
+            None
+        };
+        if let Some(what) = bad {
+            bail!("{}: particle {i} (id {}): {what}", r.at(), p.id[i]);
+        }
     }
     // the registered columns: those this run registered must be in the file with their kind;
     // the file's others are kept for the models that register them later
@@ -778,7 +797,8 @@ pub fn read_accepting(sim: &mut Simulation, path: &Path, accept: &[String]) -> R
         || nb.slab_start.last().copied() != Some(n as u32)
         || nb.slab_start.windows(2).any(|w| w[0] > w[1])
         || nb.x0.len() != n
-        || !(nb.skin > 0.0)
+        || nb.skin.is_nan()
+        || nb.skin <= 0.0
     {
         bail!(
             "{}: corrupt: neighbour list does not match {n} particles",
