@@ -136,16 +136,8 @@ fn check(case: PathBuf) -> Result<()> {
         // the run follows OpenFOAM's endTime: the DEM's span (from a restart's time) must match
         if paths.case_dir.join("system").join("controlDict").is_file() {
             let (of_start, of_end) = foamdem::coupling::case_check::openfoam_span(&paths.case_dir)?;
-            let dem_now = match &cfg.restart.from {
-                Some(f) => {
-                    let mut sim = foamdem::dem::sim::Simulation::from_config_unstarted(&cfg)
-                        .with_context(|| paths.json.display().to_string())?;
-                    foamdem::io::restart::read(&mut sim, &paths.case_dir.join(f))
-                        .with_context(|| format!("{}: restart.from", paths.json.display()))?;
-                    sim.time
-                }
-                None => 0.0,
-            };
+            // prepare() read the restart file, if any: the DEM's time now
+            let dem_now = sim.time;
             foamdem::coupling::case_check::compare_spans(
                 of_start,
                 of_end,
