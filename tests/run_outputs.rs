@@ -270,3 +270,44 @@ fn a_resume_continues_the_series_and_the_wall_loads() {
     let straight_lines: Vec<&str> = loads.0.lines().collect();
     assert_eq!(lines[..4], straight_lines[..4]);
 }
+
+/// A resume with another output interval (a change the rule allows) keeps one file per entry:
+/// no name of the kept entries is written again.
+#[test]
+fn a_resume_with_another_output_interval_keeps_every_entry_its_file() {
+    let dir = case_dir(
+        "series-interval",
+        &series_case(0.002, 0.0005, r#""interval": 0.001"#),
+    );
+    run_ok(&dir);
+    std::fs::write(
+        dir.join("DEM/dem.json"),
+        series_case(
+            0.004,
+            0.001,
+            r#""interval": 0.001, "from": "restart/restart_000000000500.bin""#,
+        ),
+    )
+    .unwrap();
+    run_ok(&dir);
+    let entries = foamdem::io::vtk::read_pvd(&dir.join("VTK/particles.pvd")).unwrap();
+    let files = names(&dir, "VTK");
+    let bytes: Vec<u64> = entries
+        .iter()
+        .map(|(_, f)| std::fs::metadata(dir.join("VTK").join(f)).unwrap().len())
+        .collect();
+    std::fs::remove_dir_all(&dir).ok();
+    // kept: the entries before the restart time 1 ms (0 and 0.5 ms); then 1, 2, 3 and 4 ms
+    let times: Vec<f64> = entries.iter().map(|e| e.0).collect();
+    let want = [0.0, 0.0005, 0.001, 0.002, 0.003, 0.004];
+    assert_eq!(times.len(), want.len(), "{entries:?}");
+    for (t, w) in times.iter().zip(want) {
+        assert!((t - w).abs() < 1e-9, "{entries:?}");
+    }
+    let mut unique: Vec<&String> = entries.iter().map(|e| &e.1).collect();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(unique.len(), entries.len(), "{entries:?}");
+    assert!(bytes.iter().all(|&b| b > 0));
+    assert_eq!(files.len(), 2 * 6 + 2, "{files:?}");
+}

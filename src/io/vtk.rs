@@ -202,6 +202,16 @@ impl VtkWriter {
         walls: &[Wall],
         bounds: (V3, V3),
     ) -> Result<()> {
+        // a name the series already holds (a resumed run whose output interval changed) moves
+        // on to the next free index, so no earlier entry's file is overwritten
+        let mut index = index;
+        while self
+            .entries
+            .iter()
+            .any(|(_, pn, _)| *pn == format!("particles_{index:06}.vtu"))
+        {
+            index += 1;
+        }
         let pname = format!("particles_{index:06}.vtu");
         let n = p.len() as u64;
         // every column marked for output: the core ones in their declared order, then the
