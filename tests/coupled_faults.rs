@@ -305,6 +305,18 @@ fn final_state(case: &Path, t_end: &str) -> (Vec<f64>, Vec<f64>) {
 fn resumed_coupled_run_ends_as_the_uninterrupted_one() {
     let _g = setup();
     let full = small_case("resume-full", 0.02, 0.01, 1);
+    // 1000 spheres over 7 of the 10 cells: at every exchange some cross a cell face, so alpha
+    // changes there and the fluid moves (a resume that lost d(alpha)/dt or the flux would show)
+    let json = full.join("DEM/dem.json");
+    let text = std::fs::read_to_string(&json)
+        .unwrap()
+        .replace("\"count\": 1,", "\"count\": 1000,")
+        .replace(
+            "\"min\": [0.0019, 0.0019, 0.0349], \"max\": [0.0021, 0.0021, 0.0351]",
+            "\"min\": [0.0002, 0.0002, 0.008], \"max\": [0.0038, 0.0038, 0.036]",
+        );
+    assert!(text.contains("\"count\": 1000,") && text.contains("0.0038, 0.036"), "{text}");
+    std::fs::write(&json, text).unwrap();
     sh_ok(
         &full,
         "timeout -k 5 120 mpirun --oversubscribe -np 1 demPimpleFoam : -np 1 \"$FOAMDEM\" run . > log.coupled 2>&1 || { cat log.coupled; exit 1; }",
@@ -343,6 +355,8 @@ fn resumed_coupled_run_ends_as_the_uninterrupted_one() {
     let full_mon = std::fs::read_to_string(full.join("post/dem_monitor.csv")).unwrap();
     let part_mon = std::fs::read_to_string(part.join("post/dem_monitor.csv")).unwrap();
     assert_eq!(full_mon.lines().count(), part_mon.lines().count(), "monitor lines");
+    let u_max = u_full.iter().map(|u| u.abs()).fold(0.0, f64::max);
+    assert!(u_max > 1e-5, "the fluid hardly moves: max |U| {u_max} m/s");
     let dm = m_full.iter().zip(&m_part).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     let du = u_full.iter().zip(&u_part).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     println!(
@@ -350,9 +364,11 @@ fn resumed_coupled_run_ends_as_the_uninterrupted_one() {
         if dm == 0.0 { "pass" } else { "MISS" }
     );
     println!(
-        "figure: coupled_faults/resume_U_max_diff = {du:e} m/s; reference 0 (uninterrupted run); tolerance 0; {}",
+        "figure: coupled_faults/resume_U_max_diff = {du:e} m/s (max |U| {u_max:.3e} m/s); reference 0 (uninterrupted run); tolerance 0; {}",
         if du == 0.0 { "pass" } else { "MISS" }
     );
-    assert_eq!(full_mon, part_mon, "monitors differ");
-    assert_eq!(u_full, u_part, "U at 0.02 differs");
+    // bit for bit; without OpenFOAM reading alpha and alphaPhi back this case differed by
+    // 6.3e-7 m/s in U (max |U| 2.6e-3 m/s) and 1.4e-7 in the monitor
+    assert!(full_mon == part_mon, "monitors differ (largest last-line difference {dm:e})");
+    assert!(u_full == u_part, "U at 0.02 s differs by up to {du:e} m/s");
 }
