@@ -20,7 +20,11 @@ fn small_case(tag: &str, end: f64, write: f64, n: usize) -> Case {
     let case = copy_case("settling", tag);
     let cd = case.join("system/controlDict");
     set_entry(&cd, "endTime", &format!("{end}"));
-    set_entry(&cd, "writeInterval", &format!("{}", (write / 1e-4).round() as u64));
+    set_entry(
+        &cd,
+        "writeInterval",
+        &format!("{}", (write / 1e-4).round() as u64),
+    );
     let json = case.join("DEM/dem.json");
     let text = std::fs::read_to_string(&json).unwrap().replace(
         "\"end_time\": 0.15,",
@@ -125,7 +129,11 @@ fn assert_ended_fast(r: &Run, within: f64, needles: &[&str]) -> f64 {
     assert_ne!(r.code, Some(124), "the job hung until timeout:\n{}", r.log);
     assert!(!r.log.contains("orphan "), "processes left:\n{}", r.log);
     let s = seconds_to_end(&r.log);
-    assert!(s < within, "the job ended {s} s after the fault (limit {within} s):\n{}", r.log);
+    assert!(
+        s < within,
+        "the job ended {s} s after the fault (limit {within} s):\n{}",
+        r.log
+    );
     for n in needles {
         assert!(r.log.contains(n), "no `{n}` in:\n{}", r.log);
     }
@@ -165,12 +173,18 @@ fn frozen_dem_makes_openfoam_give_up() {
     let s = assert_ended_fast(
         &r,
         3.0 + 5.0,
-        &["no answer from the DEM side (foamdem)", "FOAMDEM_LINK_TIMEOUT"],
+        &[
+            "no answer from the DEM side (foamdem)",
+            "FOAMDEM_LINK_TIMEOUT",
+        ],
     );
     assert!(s > 2.5, "ended before the timeout: {s} s");
     let (_, t_last) = monitor_intact(&case);
     let t_restart = last_restart_loads(&case);
-    assert!(t_restart > 0.0 && t_restart <= t_last + 1e-9, "{t_restart} vs {t_last}");
+    assert!(
+        t_restart > 0.0 && t_restart <= t_last + 1e-9,
+        "{t_restart} vs {t_last}"
+    );
     println!("figure: coupled_faults/frozen_dem_seconds = {s:.2} s; reference 3 s (FOAMDEM_LINK_TIMEOUT); tolerance +5 s; pass");
 }
 
@@ -193,7 +207,10 @@ fn frozen_openfoam_makes_the_dem_give_up() {
     assert!(s > 2.5, "ended before the timeout: {s} s");
     let (_, t_last) = monitor_intact(&case);
     let t_restart = last_restart_loads(&case);
-    assert!(t_restart > 0.0 && t_restart <= t_last + 1e-9, "{t_restart} vs {t_last}");
+    assert!(
+        t_restart > 0.0 && t_restart <= t_last + 1e-9,
+        "{t_restart} vs {t_last}"
+    );
     println!("figure: coupled_faults/frozen_openfoam_seconds = {s:.2} s; reference 3 s (FOAMDEM_LINK_TIMEOUT); tolerance +5 s; pass");
 }
 
@@ -209,15 +226,22 @@ fn killed(who: &str, n: usize) {
         AWAIT
     );
     let r = sh(&case, &script);
-    let s = assert_ended_fast(&r, 5.0, &[
+    let s = assert_ended_fast(
+        &r,
+        5.0,
+        &[
             "exited on signal 9",
             "the DEM side is MPI world rank",
             "OpenFOAM rank 0 is MPI world rank",
-        ]);
+        ],
+    );
     let (lines, t_last) = monitor_intact(&case);
     assert!(lines >= 60, "{lines} monitor lines");
     let t_restart = last_restart_loads(&case);
-    assert!(t_restart > 0.0 && t_restart <= t_last + 1e-9, "{t_restart} vs {t_last}");
+    assert!(
+        t_restart > 0.0 && t_restart <= t_last + 1e-9,
+        "{t_restart} vs {t_last}"
+    );
     println!("figure: coupled_faults/kill9_{who}_{n}_seconds = {s:.2} s; reference 5 s (issue 11: the job ends within 5 s of the fault); tolerance 0; pass");
 }
 
@@ -247,13 +271,27 @@ fn sigint_to_mpirun_stops_both_sides_at_one_time() {
         AWAIT
     );
     let r = sh(&case, &script);
-    let s = assert_ended_fast(&r, 5.0, &["coupled: stopped by SIGTERM", "finished coupled run"]);
+    let s = assert_ended_fast(
+        &r,
+        5.0,
+        &["coupled: stopped by SIGTERM", "finished coupled run"],
+    );
     // the stop's restart and OpenFOAM's fields are of one time
     let t = last_restart_loads(&case);
-    let folder = case.join("processor0").join(format!("{}", (t * 1e6).round() / 1e6));
-    assert!(folder.join("U").is_file(), "no OpenFOAM fields at t = {t}: {}\n{}", folder.display(), r.log);
+    let folder = case
+        .join("processor0")
+        .join(format!("{}", (t * 1e6).round() / 1e6));
+    assert!(
+        folder.join("U").is_file(),
+        "no OpenFOAM fields at t = {t}: {}\n{}",
+        folder.display(),
+        r.log
+    );
     let (_, t_last) = monitor_intact(&case);
-    assert!(t_last < t + 1e-9, "monitor at {t_last} past the stop at {t}");
+    assert!(
+        t_last < t + 1e-9,
+        "monitor at {t_last} past the stop at {t}"
+    );
     println!("figure: coupled_faults/sigint_mpirun_seconds = {s:.2} s; reference 5 s (issue 11: the job ends within 5 s of the fault); tolerance 0; pass");
 }
 
@@ -282,7 +320,12 @@ fn end_time_mismatch_is_refused_naming_both_files() {
     assert!(!r.ok && r.code != Some(124), "{}", r.log);
     let c = sh(&case, "\"$FOAMDEM\" check . 2>&1");
     assert!(!c.ok, "check passed:\n{}", c.log);
-    for n in ["end time mismatch", "system/controlDict", "DEM/dem.json", "set end_time to 0.03 s"] {
+    for n in [
+        "end time mismatch",
+        "system/controlDict",
+        "DEM/dem.json",
+        "set end_time to 0.03 s",
+    ] {
         assert!(r.log.contains(n), "run: no `{n}`:\n{}", r.log);
         assert!(c.log.contains(n), "check: no `{n}`:\n{}", c.log);
     }
@@ -315,7 +358,10 @@ fn resumed_coupled_run_ends_as_the_uninterrupted_one() {
             "\"min\": [0.0019, 0.0019, 0.0349], \"max\": [0.0021, 0.0021, 0.0351]",
             "\"min\": [0.0002, 0.0002, 0.008], \"max\": [0.0038, 0.0038, 0.036]",
         );
-    assert!(text.contains("\"count\": 1000,") && text.contains("0.0038, 0.036"), "{text}");
+    assert!(
+        text.contains("\"count\": 1000,") && text.contains("0.0038, 0.036"),
+        "{text}"
+    );
     std::fs::write(&json, text).unwrap();
     sh_ok(
         &full,
@@ -324,7 +370,10 @@ fn resumed_coupled_run_ends_as_the_uninterrupted_one() {
     // the run as killed after t = 0.01: OpenFOAM's folders up to 0.01, the DEM restart there
     let part = copy_case("settling", "resume-part");
     for sub in ["constant", "system", "DEM", "0", "0.01", "restart"] {
-        sh_ok(&part, &format!("rm -rf {sub} && cp -r '{}/{sub}' {sub}", full.display()));
+        sh_ok(
+            &part,
+            &format!("rm -rf {sub} && cp -r '{}/{sub}' {sub}", full.display()),
+        );
     }
     let rst = "restart/restart_000000001000.bin";
     assert!(part.join(rst).is_file());
@@ -332,16 +381,23 @@ fn resumed_coupled_run_ends_as_the_uninterrupted_one() {
     let mon = std::fs::read_to_string(full.join("post/dem_monitor.csv")).unwrap();
     let head: String = mon
         .lines()
-        .filter(|l| l.split(',').next().unwrap().parse::<f64>().map_or(true, |t| t < 0.01 + 1e-9))
+        .filter(|l| {
+            l.split(',')
+                .next()
+                .unwrap()
+                .parse::<f64>()
+                .map_or(true, |t| t < 0.01 + 1e-9)
+        })
         .map(|l| format!("{l}\n"))
         .collect();
     std::fs::create_dir_all(part.join("post")).unwrap();
     std::fs::write(part.join("post/dem_monitor.csv"), head).unwrap();
     set_entry(&part.join("system/controlDict"), "startFrom", "latestTime");
     let json = part.join("DEM/dem.json");
-    let text = std::fs::read_to_string(&json)
-        .unwrap()
-        .replace("\"restart\": {", &format!("\"restart\": {{ \"from\": \"{rst}\","));
+    let text = std::fs::read_to_string(&json).unwrap().replace(
+        "\"restart\": {",
+        &format!("\"restart\": {{ \"from\": \"{rst}\","),
+    );
     std::fs::write(&json, text).unwrap();
     sh_ok(
         &part,
@@ -349,16 +405,31 @@ fn resumed_coupled_run_ends_as_the_uninterrupted_one() {
     );
     // the progress line's total is the run's (OpenFOAM's endTime, which end_time matches)
     let log = std::fs::read_to_string(full.join("log.coupled")).unwrap();
-    assert!(log.contains("step 2000/2000 "), "no `step 2000/2000`:\n{log}");
+    assert!(
+        log.contains("step 2000/2000 "),
+        "no `step 2000/2000`:\n{log}"
+    );
     let (m_full, u_full) = final_state(&full, "0.02");
     let (m_part, u_part) = final_state(&part, "0.02");
     let full_mon = std::fs::read_to_string(full.join("post/dem_monitor.csv")).unwrap();
     let part_mon = std::fs::read_to_string(part.join("post/dem_monitor.csv")).unwrap();
-    assert_eq!(full_mon.lines().count(), part_mon.lines().count(), "monitor lines");
+    assert_eq!(
+        full_mon.lines().count(),
+        part_mon.lines().count(),
+        "monitor lines"
+    );
     let u_max = u_full.iter().map(|u| u.abs()).fold(0.0, f64::max);
     assert!(u_max > 1e-5, "the fluid hardly moves: max |U| {u_max} m/s");
-    let dm = m_full.iter().zip(&m_part).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    let du = u_full.iter().zip(&u_part).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let dm = m_full
+        .iter()
+        .zip(&m_part)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    let du = u_full
+        .iter()
+        .zip(&u_part)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
     println!(
         "figure: coupled_faults/resume_monitor_max_diff = {dm:e}; reference 0 (uninterrupted run); tolerance 0; {}",
         if dm == 0.0 { "pass" } else { "MISS" }
@@ -369,6 +440,9 @@ fn resumed_coupled_run_ends_as_the_uninterrupted_one() {
     );
     // bit for bit; without OpenFOAM reading alpha and alphaPhi back this case differed by
     // 6.3e-7 m/s in U (max |U| 2.6e-3 m/s) and 1.4e-7 in the monitor
-    assert!(full_mon == part_mon, "monitors differ (largest last-line difference {dm:e})");
+    assert!(
+        full_mon == part_mon,
+        "monitors differ (largest last-line difference {dm:e})"
+    );
     assert!(u_full == u_part, "U at 0.02 s differs by up to {du:e} m/s");
 }

@@ -185,7 +185,9 @@ pub fn openfoam_span(case: &Path) -> Result<(f64, f64)> {
         depth = (depth + s.matches('{').count()).saturating_sub(s.matches('}').count());
         let mut w = tail.split_whitespace();
         if let (0, Some(k), Some(v)) = (depth, w.next(), w.next()) {
-            entries.entry(k.to_string()).or_insert_with(|| v.to_string());
+            entries
+                .entry(k.to_string())
+                .or_insert_with(|| v.to_string());
         }
     }
     let number = |k: &str| -> Result<f64> {
@@ -237,13 +239,21 @@ mod tests {
 
     #[test]
     fn spans_must_agree_within_half_a_step() {
-        let (cd, dj) = (Path::new("case/system/controlDict"), Path::new("case/DEM/dem.json"));
+        let (cd, dj) = (
+            Path::new("case/system/controlDict"),
+            Path::new("case/DEM/dem.json"),
+        );
         // a DEM resumed from a bed settled at 0.3 s beside a fluid from 0 to 1.2 s
         compare_spans(0.0, 1.2, cd, 0.3, 1.5, dj, 1e-5).unwrap();
         compare_spans(0.0, 1.2, cd, 0.3, 1.5 + 0.4e-5, dj, 1e-5).unwrap();
         let e = compare_spans(0.0, 1.2, cd, 0.3, 1.4, dj, 1e-5).unwrap_err();
         let m = format!("{e}");
-        for n in ["end time mismatch", "case/system/controlDict", "case/DEM/dem.json", "set end_time to 1.5 s"] {
+        for n in [
+            "end time mismatch",
+            "case/system/controlDict",
+            "case/DEM/dem.json",
+            "set end_time to 1.5 s",
+        ] {
             assert!(m.contains(n), "no `{n}` in {m}");
         }
     }
@@ -260,7 +270,11 @@ mod tests {
                   startTime 0;\nendTime 0.15;\nfunctions { f { endTime 9; } }\n";
         std::fs::write(dir.join("system/controlDict"), cd).unwrap();
         assert_eq!(openfoam_span(&dir).unwrap(), (0.0, 0.15));
-        std::fs::write(dir.join("system/controlDict"), cd.replace("startTime;", "latestTime;")).unwrap();
+        std::fs::write(
+            dir.join("system/controlDict"),
+            cd.replace("startTime;", "latestTime;"),
+        )
+        .unwrap();
         assert_eq!(openfoam_span(&dir).unwrap(), (0.1, 0.15));
         let _ = std::fs::remove_dir_all(&dir);
     }

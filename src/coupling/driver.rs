@@ -60,7 +60,8 @@ pub fn run_coupled(paths: &CasePaths, cfg: &Config, spec: &CouplingSpec) -> Resu
         std::process::id()
     );
     // the world handshake first: OpenFOAM's shim waits for it inside MPI_Init
-    let joined = link::Link::join(&world, &timeouts).unwrap_or_else(|e| link::abort_job(&world, &e));
+    let joined =
+        link::Link::join(&world, &timeouts).unwrap_or_else(|e| link::abort_job(&world, &e));
     match drive(&world, joined, timeouts, paths, cfg, spec) {
         Err(e) => link::abort_job(&world, &e),
         Ok(End::Finished) => Ok(()),
@@ -95,7 +96,11 @@ enum Next {
     Exchange(Exchange),
     Stop,
     /// OpenFOAM got `signal` on rank `rank` at `time` and has written its fields there.
-    Interrupted { signal: i32, rank: usize, time: f64 },
+    Interrupted {
+        signal: i32,
+        rank: usize,
+        time: f64,
+    },
 }
 
 fn drive(
@@ -113,36 +118,38 @@ fn drive(
     let mut c = Coupling::connect(world, joined, timeouts, paths, spec, forces, &mut sim)?;
     let mut out = Output::new(paths, cfg, spec, &sim, &c)?;
     // every coupling step: the exchange's stages in order, then the DEM over the interval
-    let end = loop {
-        let ex = match c.receive(&mut sim)? {
-            Next::Exchange(ex) => ex,
-            Next::Stop => {
-                // the end state, to continue from (OpenFOAM writes at endTime when it is a
-                // write time; a resume with another time is refused by the span check)
-                if out.restart_due.is_some() {
-                    out.restart(&mut sim, true)?;
-                }
-                break End::Finished;
-            }
-            Next::Interrupted { signal, rank, time } => {
-                let f = out.restart(&mut sim, true)?;
-                eprintln!(
+    let end =
+        loop {
+            let ex =
+                match c.receive(&mut sim)? {
+                    Next::Exchange(ex) => ex,
+                    Next::Stop => {
+                        // the end state, to continue from (OpenFOAM writes at endTime when it is a
+                        // write time; a resume with another time is refused by the span check)
+                        if out.restart_due.is_some() {
+                            out.restart(&mut sim, true)?;
+                        }
+                        break End::Finished;
+                    }
+                    Next::Interrupted { signal, rank, time } => {
+                        let f = out.restart(&mut sim, true)?;
+                        eprintln!(
                     "\ncoupled: stopped by {} on OpenFOAM rank {rank} at t = {time:.6e} s: \
                      OpenFOAM wrote its fields at that time, the DEM its restart {}",
                     crate::signals::name(signal),
                     f.map_or("(none: no restart.interval)".into(), |f| f.display().to_string())
                 );
-                break End::Interrupted(128 + signal);
+                        break End::Interrupted(128 + signal);
+                    }
+                };
+            if ex.written {
+                out.restart(&mut sim, false)?;
             }
-        };
-        if ex.written {
-            out.restart(&mut sim, false)?;
-        }
-        if let Some(sig) = crate::signals::requested() {
-            // at an exchange: both sides hold the state of this time
-            let f = out.restart(&mut sim, true)?;
-            c.link.send_stop(sig, ex.index)?;
-            eprintln!(
+            if let Some(sig) = crate::signals::requested() {
+                // at an exchange: both sides hold the state of this time
+                let f = out.restart(&mut sim, true)?;
+                c.link.send_stop(sig, ex.index)?;
+                eprintln!(
                 "\ncoupled: stopped by {} to the DEM (pid {}) at t = {:.6e} s: the DEM wrote its \
                  restart {}, OpenFOAM writes its fields at that time",
                 crate::signals::name(sig),
@@ -150,17 +157,17 @@ fn drive(
                 ex.time,
                 f.map_or("(none: no restart.interval)".into(), |f| f.display().to_string())
             );
-            break End::Interrupted(128 + sig);
-        }
-        c.locate(&mut sim, ex.time);
-        c.voidage(&mut sim)?;
-        c.forces(&mut sim)?;
-        c.average(&mut sim)?;
-        c.send(&mut sim)?;
-        out.output(&mut sim, &c, ex.index)?;
-        let steps = c.advance(&mut sim)?;
-        out.progress(&sim, steps);
-    };
+                break End::Interrupted(128 + sig);
+            }
+            c.locate(&mut sim, ex.time);
+            c.voidage(&mut sim)?;
+            c.forces(&mut sim)?;
+            c.average(&mut sim)?;
+            c.send(&mut sim)?;
+            out.output(&mut sim, &c, ex.index)?;
+            let steps = c.advance(&mut sim)?;
+            out.progress(&sim, steps);
+        };
     drop(c); // disconnects from OpenFOAM, which has sent its stop or had ours
     out.finish(&mut sim, t_run)?;
     Ok(end)
@@ -544,7 +551,9 @@ impl Output {
                 if old.starts_with(&header) {
                     for l in old[header.len()..].lines() {
                         let t = l.split(',').next().and_then(|t| t.parse::<f64>().ok());
-                        if t.is_some_and(|t| t < sim.time - 0.5 * sim.dt) && l.matches(',').count() == header.matches(',').count() {
+                        if t.is_some_and(|t| t < sim.time - 0.5 * sim.dt)
+                            && l.matches(',').count() == header.matches(',').count()
+                        {
                             text += l;
                             text.push('\n');
                         }
@@ -563,7 +572,10 @@ impl Output {
             .join(cfg.restart.dir.as_deref().unwrap_or("restart"));
         if let Some(iv) = cfg.restart.interval {
             std::fs::create_dir_all(&restart_dir).with_context(|| {
-                format!("{}: cannot create the restart folder", restart_dir.display())
+                format!(
+                    "{}: cannot create the restart folder",
+                    restart_dir.display()
+                )
             })?;
             eprintln!(
                 "coupled: a DEM restart file every {iv} s of fluid time, each at a time OpenFOAM \
@@ -594,7 +606,11 @@ impl Output {
     /// A restart file at this exchange (the DEM's state at the start of the interval), when
     /// restart.interval is due and OpenFOAM has just written its fields, or `always` (an
     /// interrupt); returns its path.
-    fn restart(&mut self, sim: &mut Simulation, always: bool) -> Result<Option<std::path::PathBuf>> {
+    fn restart(
+        &mut self,
+        sim: &mut Simulation,
+        always: bool,
+    ) -> Result<Option<std::path::PathBuf>> {
         if self.last_restart == Some(sim.time) {
             return Ok(None);
         }
@@ -617,7 +633,10 @@ impl Output {
         }
         let t = Instant::now();
         std::fs::create_dir_all(&self.restart_dir).with_context(|| {
-            format!("{}: cannot create the restart folder", self.restart_dir.display())
+            format!(
+                "{}: cannot create the restart folder",
+                self.restart_dir.display()
+            )
         })?;
         let path = self
             .restart_dir

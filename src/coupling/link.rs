@@ -295,7 +295,12 @@ impl LinkTimeouts {
 
     /// [`LinkTimeouts::from_case`] from the variable's value and the dictionary's text.
     fn parse(env: Option<&str>, text: Option<&str>, path: &Path) -> Result<LinkTimeouts> {
-        let seconds = |v: &str| v.trim().parse::<f64>().ok().filter(|s| *s > 0.0 && s.is_finite());
+        let seconds = |v: &str| {
+            v.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|s| *s > 0.0 && s.is_finite())
+        };
         if let Some(v) = env {
             let d = Duration::from_secs_f64(seconds(v).ok_or_else(|| {
                 anyhow!("FOAMDEM_LINK_TIMEOUT={v}: expected a positive number of seconds")
@@ -369,7 +374,11 @@ impl Pace {
 /// Past `limit` it prints `what` (given the time waited) and aborts the whole job: a partner
 /// frozen or deadlocked would otherwise hold this process forever, and the request's buffer
 /// must not be freed while MPI may still write it.
-fn poll(req: &mut ffi::MPI_Request, limit: Duration, what: &dyn Fn(Duration) -> String) -> ffi::MPI_Status {
+fn poll(
+    req: &mut ffi::MPI_Request,
+    limit: Duration,
+    what: &dyn Fn(Duration) -> String,
+) -> ffi::MPI_Status {
     let t0 = Instant::now();
     let mut nap = Duration::from_micros(50);
     loop {
@@ -404,7 +413,14 @@ fn count(st: &ffi::MPI_Status, datatype: ffi::MPI_Datatype) -> usize {
 }
 
 /// Receives f64 values from `rank` of `comm` with `tag`, waiting politely (see [`poll`]).
-fn recv_f64(comm: &InterCommunicator, rank: usize, tag: i32, buf: &mut [f64], limit: Duration, what: &dyn Fn(Duration) -> String) -> usize {
+fn recv_f64(
+    comm: &InterCommunicator,
+    rank: usize,
+    tag: i32,
+    buf: &mut [f64],
+    limit: Duration,
+    what: &dyn Fn(Duration) -> String,
+) -> usize {
     let mut req = unsafe { ffi::RSMPI_REQUEST_NULL };
     unsafe {
         ffi::MPI_Irecv(
@@ -422,7 +438,15 @@ fn recv_f64(comm: &InterCommunicator, rank: usize, tag: i32, buf: &mut [f64], li
 }
 
 /// Sends raw values to `rank` of `comm` with `tag`, waiting politely (see [`poll`]).
-fn send_raw<T>(comm: &InterCommunicator, rank: usize, tag: i32, buf: &[T], datatype: ffi::MPI_Datatype, limit: Duration, what: &dyn Fn(Duration) -> String) {
+fn send_raw<T>(
+    comm: &InterCommunicator,
+    rank: usize,
+    tag: i32,
+    buf: &[T],
+    datatype: ffi::MPI_Datatype,
+    limit: Duration,
+    what: &dyn Fn(Duration) -> String,
+) {
     let mut req = unsafe { ffi::RSMPI_REQUEST_NULL };
     unsafe {
         ffi::MPI_Isend(
@@ -497,7 +521,10 @@ pub fn mpi_init_watch(timeouts: &LinkTimeouts) -> Watchdog {
 
 /// The world handshake: split by MPI_APPNUM, find the other application, build the
 /// intercommunicator. Same collectives, same order as the shim in OpenFOAM's MPI_Init.
-fn world_handshake(world: &SimpleCommunicator, timeouts: &LinkTimeouts) -> Result<(SimpleCommunicator, InterCommunicator)> {
+fn world_handshake(
+    world: &SimpleCommunicator,
+    timeouts: &LinkTimeouts,
+) -> Result<(SimpleCommunicator, InterCommunicator)> {
     // An OpenFOAM side without the shim never joins these collectives: end the job instead of
     // hanging.
     let _watch = Watchdog::start(
@@ -685,7 +712,16 @@ impl Link {
                     dem.protocol_version
                 );
             }
-            recv_f64(inter, r, TAG_HELLO_REAL, &mut hr[..], limit, &late(format!("the hello (tag {TAG_HELLO_REAL}) of OpenFOAM rank {r}")));
+            recv_f64(
+                inter,
+                r,
+                TAG_HELLO_REAL,
+                &mut hr[..],
+                limit,
+                &late(format!(
+                    "the hello (tag {TAG_HELLO_REAL}) of OpenFOAM rank {r}"
+                )),
+            );
             if hi[2] != r as i64 || hi[3] != n_ranks as i64 {
                 bail!(
                     "OpenFOAM rank {r} calls itself rank {} of {}, the intercommunicator has {n_ranks} ranks",
@@ -719,7 +755,16 @@ impl Link {
         for r in 0..n_ranks {
             let n = rank_offsets[r + 1] - rank_offsets[r];
             let mut g = vec![0f64; 4 * n];
-            let got = recv_f64(inter, r, TAG_CELL_GEOMETRY, &mut g[..], limit, &late(format!("the cell geometry (tag {TAG_CELL_GEOMETRY}) of OpenFOAM rank {r}")));
+            let got = recv_f64(
+                inter,
+                r,
+                TAG_CELL_GEOMETRY,
+                &mut g[..],
+                limit,
+                &late(format!(
+                    "the cell geometry (tag {TAG_CELL_GEOMETRY}) of OpenFOAM rank {r}"
+                )),
+            );
             if got != 4 * n {
                 bail!("OpenFOAM rank {r} sent cell geometry for the wrong number of cells");
             }
@@ -756,7 +801,17 @@ impl Link {
             dem_model,
         ];
         for r in 0..n_ranks {
-            send_raw(inter, r, TAG_HELLO_REPLY, &reply[..], unsafe { ffi::RSMPI_INT64_T }, limit, &late(format!("OpenFOAM rank {r} to take the handshake reply (tag {TAG_HELLO_REPLY})")));
+            send_raw(
+                inter,
+                r,
+                TAG_HELLO_REPLY,
+                &reply[..],
+                unsafe { ffi::RSMPI_INT64_T },
+                limit,
+                &late(format!(
+                    "OpenFOAM rank {r} to take the handshake reply (tag {TAG_HELLO_REPLY})"
+                )),
+            );
         }
         if checked.is_err() {
             // OpenFOAM prints its side of a refusal (a model mismatch) on the reply: give it a
@@ -870,7 +925,11 @@ impl Link {
         }
         let n_ranks = rank_offsets.len() - 1;
         // `mpirun -np N demPimpleFoam` without -parallel: N serial copies of the whole mesh
-        if n_ranks > 1 && rank_offsets.windows(2).all(|w| w[1] - w[0] == rank_offsets[1]) {
+        if n_ranks > 1
+            && rank_offsets
+                .windows(2)
+                .all(|w| w[1] - w[0] == rank_offsets[1])
+        {
             if let Ok(serial) = FluidMesh::read_serial(&dem.case) {
                 if serial.n_cells() == rank_offsets[1] {
                     bail!(
@@ -949,7 +1008,11 @@ impl Link {
                 )
             };
             recv_f64(self.comm(), r, TAG_STEP_HEADER, &mut h[..], limit, &what);
-            let c = if h[0] == CMD_EXCHANGE_WRITTEN { CMD_EXCHANGE } else { h[0] };
+            let c = if h[0] == CMD_EXCHANGE_WRITTEN {
+                CMD_EXCHANGE
+            } else {
+                h[0]
+            };
             if h[0] == CMD_INTERRUPT && interrupt.is_none() {
                 interrupt = Some((h[4] as i32, r));
             }
@@ -1059,7 +1122,11 @@ impl Link {
             c[2..5].copy_from_slice(&coupling.us[g]);
             c[5..8].copy_from_slice(&coupling.f_explicit[g]);
         }
-        let (limit, source, k) = (self.pace.limit(), self.pace.timeouts.source, self.pace.exchanges);
+        let (limit, source, k) = (
+            self.pace.limit(),
+            self.pace.timeouts.source,
+            self.pace.exchanges,
+        );
         let offs = &self.handshake.rank_offsets;
         let inter = self.inter.as_ref().expect("connected");
         for r in 0..self.handshake.n_of_ranks {
@@ -1073,7 +1140,15 @@ impl Link {
                     source,
                 )
             };
-            send_raw(inter, r, TAG_COUPLING_FIELDS, slice, unsafe { ffi::RSMPI_DOUBLE }, limit, &what);
+            send_raw(
+                inter,
+                r,
+                TAG_COUPLING_FIELDS,
+                slice,
+                unsafe { ffi::RSMPI_DOUBLE },
+                limit,
+                &what,
+            );
         }
         self.awaiting_send = false;
         self.pace.exchanges += 1;
@@ -1099,7 +1174,15 @@ impl Link {
                     source,
                 )
             };
-            send_raw(inter, r, TAG_DEM_STOP, &msg[..], unsafe { ffi::RSMPI_INT64_T }, limit, &what);
+            send_raw(
+                inter,
+                r,
+                TAG_DEM_STOP,
+                &msg[..],
+                unsafe { ffi::RSMPI_INT64_T },
+                limit,
+                &what,
+            );
         }
         self.awaiting_send = false;
         self.stopped = true;
@@ -1141,13 +1224,30 @@ mod tests {
     fn timeouts_come_from_the_variable_then_the_dictionary_then_the_defaults() {
         let p = Path::new("case/constant/couplingProperties");
         let d = LinkTimeouts::parse(None, None, p).unwrap();
-        assert_eq!((d.start, d.exchange), (Duration::from_secs(300), Duration::from_secs(60)));
+        assert_eq!(
+            (d.start, d.exchange),
+            (Duration::from_secs(300), Duration::from_secs(60))
+        );
         let t = LinkTimeouts::parse(None, Some("rho 10;\nlinkTimeout 7.5; // s\n"), p).unwrap();
-        assert_eq!((t.start, t.exchange), (Duration::from_secs(300), Duration::from_secs_f64(7.5)));
+        assert_eq!(
+            (t.start, t.exchange),
+            (Duration::from_secs(300), Duration::from_secs_f64(7.5))
+        );
         let e = LinkTimeouts::parse(Some("2"), Some("linkTimeout 7.5;"), p).unwrap();
-        assert_eq!((e.start, e.exchange, e.source), (Duration::from_secs(2), Duration::from_secs(2), "FOAMDEM_LINK_TIMEOUT"));
+        assert_eq!(
+            (e.start, e.exchange, e.source),
+            (
+                Duration::from_secs(2),
+                Duration::from_secs(2),
+                "FOAMDEM_LINK_TIMEOUT"
+            )
+        );
         let bad = LinkTimeouts::parse(None, Some("linkStartTimeout -1;"), p).unwrap_err();
-        assert!(format!("{bad}").contains("couplingProperties: linkStartTimeout -1: expected a positive number"), "{bad}");
+        assert!(
+            format!("{bad}")
+                .contains("couplingProperties: linkStartTimeout -1: expected a positive number"),
+            "{bad}"
+        );
         assert!(LinkTimeouts::parse(Some("soon"), None, p).is_err());
     }
 
