@@ -110,6 +110,11 @@ fn monitor_intact(case: &Path) -> (usize, f64) {
 
 /// The newest restart file loads into the case's simulation; returns its time.
 fn last_restart_loads(case: &Path) -> f64 {
+    newest_restart(case).1
+}
+
+/// The newest restart file of the case, loaded into its simulation: its path and time.
+fn newest_restart(case: &Path) -> (std::path::PathBuf, f64) {
     let mut files: Vec<_> = std::fs::read_dir(case.join("restart"))
         .expect("restart folder")
         .map(|e| e.unwrap().path())
@@ -120,7 +125,7 @@ fn last_restart_loads(case: &Path) -> f64 {
     let cfg = Config::load(&case.join("DEM/dem.json")).unwrap();
     let mut sim = Simulation::from_config_unstarted(&cfg).unwrap();
     foamdem::io::restart::read(&mut sim, last).unwrap_or_else(|e| panic!("{e:#}"));
-    sim.time
+    (last.clone(), sim.time)
 }
 
 fn assert_ended_fast(r: &Run, within: f64, needles: &[&str]) -> f64 {
@@ -344,13 +349,11 @@ fn final_state(case: &Path, t_end: &str) -> (Vec<f64>, Vec<f64>) {
     (last, internal_field(&case.join(t_end).join("U"), 10))
 }
 
-#[test]
-fn resumed_coupled_run_ends_as_the_uninterrupted_one() {
-    let _g = setup();
-    let full = small_case("resume-full", 0.02, 0.01, 1);
-    // 1000 spheres over 7 of the 10 cells: at every exchange some cross a cell face, so alpha
-    // changes there and the fluid moves (a resume that lost d(alpha)/dt or the flux would show)
-    let json = full.join("DEM/dem.json");
+/// 1000 spheres over 7 of the 10 cells instead of one: at every exchange some cross a cell
+/// face, so alpha changes there and the fluid moves (a resume that lost d(alpha)/dt's old time
+/// or the flux would show).
+fn many_spheres(case: &Path) {
+    let json = case.join("DEM/dem.json");
     let text = std::fs::read_to_string(&json)
         .unwrap()
         .replace("\"count\": 1,", "\"count\": 1000,")
@@ -363,6 +366,89 @@ fn resumed_coupled_run_ends_as_the_uninterrupted_one() {
         "{text}"
     );
     std::fs::write(&json, text).unwrap();
+}
+
+/// A serial coupled run of `case` to its end, under timeout.
+fn run_to_end(case: &Path) {
+    sh_ok(
+        case,
+        "timeout -k 5 120 mpirun --oversubscribe -np 1 demPimpleFoam : -np 1 \"$FOAMDEM\" run . \
+         > log.coupled 2>&1 || { cat log.coupled; exit 1; }",
+    );
+}
+
+/// Sets the case to resume from the DEM restart `rst` (relative to the case) and OpenFOAM's
+/// latest time folder.
+fn resume_from(case: &Path, rst: &str) {
+    set_entry(&case.join("system/controlDict"), "startFrom", "latestTime");
+    let json = case.join("DEM/dem.json");
+    let text = std::fs::read_to_string(&json).unwrap().replace(
+        "\"restart\": {",
+        &format!("\"restart\": {{ \"from\": \"{rst}\","),
+    );
+    std::fs::write(&json, text).unwrap();
+}
+
+#[test]
+fn killed_coupled_run_resumes_to_the_uninterrupted_result() {
+    let _g = setup();
+    let full = small_case("killres-full", 0.04, 0.005, 1);
+    many_spheres(&full);
+    run_to_end(&full);
+    run_to_end(&full);
+    let run = small_case("killres-run", 0.04, 0.005, 1);
+    many_spheres(&run);
+    // kill -9 of the DEM after t = 0.015 s
+    let script = format!(
+        "{}{}kill -9 $dem; t0=$(date +%s.%N)\n{}",
+        launch(1, ""),
+        find_pids(150),
+        AWAIT
+    );
+    let r = sh(&run, &script);
+    assert!(!r.ok && r.log.contains("exited on signal 9"), "{}", r.log);
+    let (rst, t_r) = newest_restart(&run);
+    assert!(t_r >= 0.01 - 1e-9 && t_r < 0.04 - 1e-9, "restart at {t_r}");
+    // OpenFOAM may have written a time folder the DEM did not reach: the resume starts from the
+    // restart's time (a later latestTime would be refused by the span check)
+    for e in std::fs::read_dir(&*run).unwrap() {
+        let p = e.unwrap().path();
+        let t = p.file_name().unwrap().to_str().unwrap().parse::<f64>();
+        if t.is_ok_and(|t| t > t_r + 1e-9) {
+            std::fs::remove_dir_all(&p).unwrap();
+        }
+    }
+    let rel = rst
+        .strip_prefix(&*run)
+        .unwrap()
+        .to_str()
+        .unwrap()
+        .to_string();
+    resume_from(&run, &rel);
+    run_to_end(&run);
+    let full_mon = std::fs::read_to_string(full.join("post/dem_monitor.csv")).unwrap();
+    let run_mon = std::fs::read_to_string(run.join("post/dem_monitor.csv")).unwrap();
+    let (_, u_full) = final_state(&full, "0.04");
+    let (_, u_run) = final_state(&run, "0.04");
+    let du = u_full
+        .iter()
+        .zip(&u_run)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "figure: coupled_faults/kill9_resume_U_max_diff = {du:e} m/s (killed at t > 0.015 s, resumed from t = {t_r} s); reference 0 (uninterrupted run); tolerance 0; {}",
+        if du == 0.0 && full_mon == run_mon { "pass" } else { "MISS" }
+    );
+    assert!(full_mon == run_mon, "monitors differ");
+    assert!(u_full == u_run, "U at 0.04 s differs by up to {du:e} m/s");
+}
+
+#[test]
+fn resumed_coupled_run_ends_as_the_uninterrupted_one() {
+    let _g = setup();
+    let full = small_case("resume-full", 0.02, 0.01, 1);
+    many_spheres(&full);
+    run_to_end(&full);
     sh_ok(
         &full,
         "timeout -k 5 120 mpirun --oversubscribe -np 1 demPimpleFoam : -np 1 \"$FOAMDEM\" run . > log.coupled 2>&1 || { cat log.coupled; exit 1; }",
@@ -392,17 +478,8 @@ fn resumed_coupled_run_ends_as_the_uninterrupted_one() {
         .collect();
     std::fs::create_dir_all(part.join("post")).unwrap();
     std::fs::write(part.join("post/dem_monitor.csv"), head).unwrap();
-    set_entry(&part.join("system/controlDict"), "startFrom", "latestTime");
-    let json = part.join("DEM/dem.json");
-    let text = std::fs::read_to_string(&json).unwrap().replace(
-        "\"restart\": {",
-        &format!("\"restart\": {{ \"from\": \"{rst}\","),
-    );
-    std::fs::write(&json, text).unwrap();
-    sh_ok(
-        &part,
-        "timeout -k 5 120 mpirun --oversubscribe -np 1 demPimpleFoam : -np 1 \"$FOAMDEM\" run . > log.coupled 2>&1 || { cat log.coupled; exit 1; }",
-    );
+    resume_from(&part, rst);
+    run_to_end(&part);
     // the progress line's total is the run's (OpenFOAM's endTime, which end_time matches)
     let log = std::fs::read_to_string(full.join("log.coupled")).unwrap();
     assert!(
