@@ -444,6 +444,61 @@ fn killed_coupled_run_resumes_to_the_uninterrupted_result() {
 }
 
 #[test]
+fn run_stopped_by_sigint_resumes_to_the_uninterrupted_result() {
+    let _g = setup();
+    let full = small_case("intres-full", 0.04, 0.005, 1);
+    many_spheres(&full);
+    run_to_end(&full);
+    let run = small_case("intres-run", 0.04, 0.005, 1);
+    many_spheres(&run);
+    let script = format!(
+        "{}{}kill -INT $mpr; t0=$(date +%s.%N)\n{}",
+        launch(1, ""),
+        find_pids(150),
+        AWAIT
+    );
+    let r = sh(&run, &script);
+    assert!(
+        !r.ok && r.log.contains("coupled: stopped by SIGTERM"),
+        "{}",
+        r.log
+    );
+    // both sides stopped at one time: the stop's restart and OpenFOAM's latest folder
+    let (rst, t_s) = newest_restart(&run);
+    let latest = std::fs::read_dir(&*run)
+        .unwrap()
+        .filter_map(|e| e.unwrap().file_name().to_str()?.parse::<f64>().ok())
+        .fold(0.0, f64::max);
+    assert!(
+        (latest - t_s).abs() < 1e-9,
+        "OpenFOAM's latest time {latest}, the DEM's restart {t_s}"
+    );
+    let rel = rst
+        .strip_prefix(&*run)
+        .unwrap()
+        .to_str()
+        .unwrap()
+        .to_string();
+    resume_from(&run, &rel);
+    run_to_end(&run);
+    let full_mon = std::fs::read_to_string(full.join("post/dem_monitor.csv")).unwrap();
+    let run_mon = std::fs::read_to_string(run.join("post/dem_monitor.csv")).unwrap();
+    let (_, u_full) = final_state(&full, "0.04");
+    let (_, u_run) = final_state(&run, "0.04");
+    let du = u_full
+        .iter()
+        .zip(&u_run)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "figure: coupled_faults/sigint_resume_U_max_diff = {du:e} m/s (stopped at t = {t_s} s); reference 0 (uninterrupted run); tolerance 0; {}",
+        if du == 0.0 && full_mon == run_mon { "pass" } else { "MISS" }
+    );
+    assert!(full_mon == run_mon, "monitors differ");
+    assert!(u_full == u_run, "U at 0.04 s differs by up to {du:e} m/s");
+}
+
+#[test]
 fn resumed_coupled_run_ends_as_the_uninterrupted_one() {
     let _g = setup();
     let full = small_case("resume-full", 0.02, 0.01, 1);
