@@ -208,7 +208,10 @@ fn sharing_steps_on_fewer_threads_gives_the_same_state() {
         b.advance(330).unwrap();
     }
     assert_eq!(b.threads(), 2);
-    assert!(state(&a) == state(&b), "split intervals differ from whole ones");
+    assert!(
+        state(&a) == state(&b),
+        "split intervals differ from whole ones"
+    );
 }
 
 #[test]

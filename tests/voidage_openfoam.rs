@@ -293,6 +293,70 @@ fn sample_weights_match_brute_force() {
     cleanup(&case);
 }
 
+/// On a Cartesian mesh (blockMesh box, graded) the sample points are binned by the grid: the
+/// same cells, in the same order, with the same weights to the last bit as the general path;
+/// skewed and polyhedral meshes are not taken for grids.
+#[test]
+fn cartesian_binning_equals_the_general_path() {
+    use foamdem::coupling::cartesian::CartesianGrid;
+    let boxed = block_mesh_case(
+        "void-grid-box",
+        &box_dict([1.0, 0.8, 0.6], [7, 5, 4]),
+        "binary",
+    );
+    let hex = FluidMesh::read(&boxed).expect("box mesh");
+    let g = CartesianGrid::detect(&hex).expect("a blockMesh box is a grid");
+    assert_eq!(g.edges.map(|e| e.len() - 1), [7, 5, 4]);
+    assert!((g.min_width - 1.0 / 7.0).abs() < 1e-12, "{}", g.min_width);
+    let skewed = block_mesh_case("void-grid-skew", &skewed_block_dict(6, 5, 4), "binary");
+    let skew = FluidMesh::read(&skewed).expect("skewed mesh");
+    assert!(
+        CartesianGrid::detect(&skew).is_none(),
+        "a skewed mesh is no grid"
+    );
+    poly_dual(&skewed);
+    let dual = FluidMesh::read(&skewed).expect("dual mesh");
+    assert!(
+        CartesianGrid::detect(&dual).is_none(),
+        "a polyhedral mesh is no grid"
+    );
+
+    let loc = Locator::new(hex.clone());
+    let h = cell_size(&hex);
+    // radii up to past the narrowest cell: the widest particles take the general path
+    let (x, r) = particles(&hex, 2000, 0.1 * h, 0.8 * h, 5);
+    let mut cells = vec![OUTSIDE; x.len()];
+    loc.locate_all(&x, &mut cells);
+    for model in [
+        VoidageModel::Divided { alpha_min: 0.01 },
+        VoidageModel::BigParticle {
+            alpha_min: 0.01,
+            points_per_diameter: 4,
+        },
+    ] {
+        let mut grid = Voidage::new(&model, hex.n_cells()).expect("model");
+        let mut general = Voidage::new(&model, hex.n_cells()).expect("model");
+        general.set_use_grid(false);
+        let sg = grid.compute(&loc, &x, &r, &cells).expect("grid");
+        let sl = general.compute(&loc, &x, &r, &cells).expect("general");
+        assert_eq!(sg.outside_points, sl.outside_points, "{}", model.name());
+        let (wg, wl) = (grid.weights(), general.weights());
+        let mut spanning = 0;
+        for i in 0..x.len() {
+            assert_eq!(wg.of(i), wl.of(i), "{}: particle {i}", model.name());
+            spanning += (wg.of(i).0.len() > 1) as usize;
+        }
+        assert_eq!(grid.alpha(), general.alpha(), "{}", model.name());
+        assert!(
+            spanning > 500,
+            "{}: only {spanning} particles span cells",
+            model.name()
+        );
+    }
+    cleanup(&boxed);
+    cleanup(&skewed);
+}
+
 /// A small sphere well inside a cell: divided puts all its volume in that cell.
 #[test]
 fn divided_small_sphere_in_one_cell() {
@@ -408,22 +472,32 @@ fn voidage_cost_fluidised_bed_size() {
             points_per_diameter: 4,
         },
     ] {
+        // the grid binning and the general path, interleaved (a loaded machine slows both)
         let mut v = Voidage::new(&model, mesh.n_cells()).expect("model");
+        let mut g = Voidage::new(&model, mesh.n_cells()).expect("model");
+        g.set_use_grid(false);
         v.compute(&loc, &x, &r, &cells).expect("warm-up");
+        g.compute(&loc, &x, &r, &cells).expect("warm-up");
         // mean over `reps` calls (FOAMDEM_BENCH_REPS, default 20): one call is ~10 ms
         let reps: usize = std::env::var("FOAMDEM_BENCH_REPS")
             .ok()
             .and_then(|v| v.parse().ok())
             .unwrap_or(20);
-        let t0 = std::time::Instant::now();
+        let (mut t_grid, mut t_general) = (0.0, 0.0);
         let mut s = v.compute(&loc, &x, &r, &cells).expect("compute");
-        for _ in 1..reps {
+        for _ in 0..reps {
+            let t0 = std::time::Instant::now();
             s = v.compute(&loc, &x, &r, &cells).expect("compute");
+            t_grid += t0.elapsed().as_secs_f64();
+            let t0 = std::time::Instant::now();
+            g.compute(&loc, &x, &r, &cells).expect("compute");
+            t_general += t0.elapsed().as_secs_f64();
         }
         eprintln!(
-            "{}: {:.2} ms per call, mean of {reps} ({s})",
+            "{}: {:.2} ms per call with the grid, {:.2} ms general, mean of {reps} ({s})",
             model.name(),
-            t0.elapsed().as_secs_f64() * 1e3 / reps as f64
+            t_grid * 1e3 / reps as f64,
+            t_general * 1e3 / reps as f64
         );
         let total = n as f64 * sphere_volume(0.00125);
         assert!((s.mapped_volume - total).abs() <= CONSERVE * total);

@@ -328,6 +328,13 @@ impl Locator {
         Some(tol)
     }
 
+    /// The point-in-cell tolerance of cell c [m]: a point up to this far beyond a face counts
+    /// as inside.
+    #[inline]
+    pub fn tolerance(&self, c: u32) -> f64 {
+        self.tol[c as usize]
+    }
+
     /// The cell containing `x`, walking from `start` when given; `None` outside the mesh.
     #[inline]
     pub fn locate(&self, x: &Vector3<f64>, start: Option<u32>) -> Option<u32> {

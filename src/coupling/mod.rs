@@ -7,6 +7,7 @@
 //! (`mesh`, `locate`, `weights`, `voidage`, `forces`, `averaging`) import nothing from `dem`.
 
 pub mod averaging;
+pub mod cartesian;
 pub mod case_check;
 pub mod dem_api;
 #[cfg(feature = "mpi")]

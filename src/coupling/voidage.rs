@@ -18,6 +18,7 @@
 //! points (weights renormalised over the points inside), so no volume is lost at walls; a particle
 //! whose centre is outside is not mapped and its volume is reported as outside.
 
+use crate::coupling::cartesian::{bin_samples, CartesianGrid};
 use crate::coupling::locate::{FacePlane, Locator};
 pub use crate::coupling::weights::CellWeights;
 pub use crate::formulas::sphere_volume;
@@ -25,6 +26,7 @@ use anyhow::{bail, Result};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::Deserialize;
+use std::sync::Arc;
 
 /// The default floor on alpha (as CFDEM tutorials use for the centre model).
 pub const DEFAULT_ALPHA_MIN: f64 = 0.1;
@@ -195,6 +197,11 @@ pub struct Voidage {
     cells: Vec<u32>,
     weights: Vec<f64>,
     chunks: Vec<ChunkBuf>,
+    /// The Cartesian grid of the locator's mesh (detected at the first `compute`, keyed by the
+    /// mesh's address), for the cheaper binning of sample points; None: not a grid.
+    grid: Option<(usize, Option<Arc<CartesianGrid>>)>,
+    /// Whether to use the grid when there is one (the general path otherwise).
+    use_grid: bool,
 }
 
 impl Voidage {
@@ -222,7 +229,15 @@ impl Voidage {
             cells: Vec::new(),
             weights: Vec::new(),
             chunks: Vec::new(),
+            grid: None,
+            use_grid: true,
         })
+    }
+
+    /// Whether a Cartesian mesh's sample points are binned by the grid (default) or located
+    /// as on any mesh (the same cells and weights; for tests and comparison).
+    pub fn set_use_grid(&mut self, on: bool) {
+        self.use_grid = on;
     }
 
     /// The configured model.
@@ -302,6 +317,15 @@ impl Voidage {
         if self.chunks.len() < n_chunks {
             self.chunks.resize_with(n_chunks, ChunkBuf::default);
         }
+        let key = Arc::as_ptr(locator.mesh_arc()) as usize;
+        if self.grid.as_ref().map(|g| g.0) != Some(key) {
+            let g = CartesianGrid::detect(mesh).map(Arc::new);
+            self.grid = Some((key, g));
+        }
+        let grid = match &self.grid {
+            Some((_, Some(g))) if self.use_grid => Some(g.as_ref()),
+            _ => None,
+        };
         let (samples, soa, reach) = (&self.samples, &self.soa, self.reach);
         self.chunks[..n_chunks]
             .par_iter_mut()
@@ -321,8 +345,33 @@ impl Voidage {
                             buf.weights.push(1.0);
                         } else {
                             let (x, r) = (&positions[i], radii[i]);
-                            buf.outside_points +=
-                                sample_weights(locator, samples, soa, reach * r, x, r, c, buf);
+                            match grid.filter(|g| reach * r < g.min_width) {
+                                Some(g) => {
+                                    buf.outside_points += grid_weights(
+                                        g,
+                                        locator,
+                                        soa,
+                                        reach,
+                                        x,
+                                        r,
+                                        c,
+                                        buf,
+                                        samples.len(),
+                                    )
+                                }
+                                None => {
+                                    buf.outside_points += sample_weights(
+                                        locator,
+                                        samples,
+                                        soa,
+                                        reach * r,
+                                        x,
+                                        r,
+                                        c,
+                                        buf,
+                                    )
+                                }
+                            }
                         }
                     }
                     buf.counts.push((buf.cells.len() - before) as u32);
@@ -565,6 +614,56 @@ fn sample_weights(
         *w *= inv;
     }
     ns - inside
+}
+
+/// `sample_weights` on a Cartesian grid (the same cells and weights, see
+/// [`cartesian`](crate::coupling::cartesian)); returns the points outside the mesh.
+#[allow(clippy::too_many_arguments)]
+fn grid_weights(
+    grid: &CartesianGrid,
+    locator: &Locator,
+    soa: &[Vec<f64>; 3],
+    reach: f64,
+    x: &Vector3<f64>,
+    r: f64,
+    centre_cell: u32,
+    buf: &mut ChunkBuf,
+    ns: usize,
+) -> usize {
+    let start = buf.cells.len();
+    match bin_samples(
+        grid,
+        locator,
+        soa,
+        reach,
+        x,
+        r,
+        centre_cell,
+        &mut buf.cells,
+        &mut buf.weights,
+    ) {
+        // no face near: every point in the centre cell
+        None => {
+            buf.cells.push(centre_cell);
+            buf.weights.push(1.0);
+            0
+        }
+        // no point inside although the centre is (on the boundary): all to the centre cell
+        Some(0) => {
+            buf.cells.truncate(start);
+            buf.weights.truncate(start);
+            buf.cells.push(centre_cell);
+            buf.weights.push(1.0);
+            ns
+        }
+        Some(inside) => {
+            let inv = 1.0 / inside as f64;
+            for w in &mut buf.weights[start..] {
+                *w *= inv;
+            }
+            ns - inside
+        }
+    }
 }
 
 /// Adds `n` points to cell `c` in the particle's list (entries from `start`): counts first,
