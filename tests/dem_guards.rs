@@ -347,3 +347,43 @@ fn losing_more_than_the_allowed_fraction_stops_naming_count_and_face() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_particle_pressed_through_a_wall_stops_the_run_naming_the_wall() {
+    // a sphere on a soft floor (E 1e5 Pa) under 5e4 m/s^2: the Hertz overlap in equilibrium,
+    // (m g / (4/3 E* sqrt(r)))^(2/3) = 1.16 mm, is 2.3 radii: the sphere sinks slowly through
+    // the floor (a plane lets it go once wholly behind it, at 2 radii). The guard stops the
+    // run when its centre reaches the surface, before it is lost
+    let json = closed_box(r#""dt": 1e-5, "gravity": [0, 0, -5e4]"#)
+        .replace("1e9", "1e5")
+        .replace(
+            r#""normal": [0, 0, 1], "material": "w" }"#,
+            r#""normal": [0, 0, 1], "material": "w", "name": "floor" }"#,
+        );
+    let cfg = Config::parse(&json, "test").unwrap();
+    let mut sim = Simulation::from_config_unstarted(&cfg).unwrap();
+    let m = mat(&sim, "p");
+    add(
+        &mut sim,
+        V3::new(0.008, 0.008, 0.0005),
+        V3::zeros(),
+        0.0005,
+        2500.0,
+        m,
+    );
+    sim.start().unwrap();
+    let e = sim
+        .advance(200_000)
+        .expect_err("the sphere went through the floor");
+    let s = stop_of(&e);
+    eprintln!("{e}");
+    assert!(
+        s.reason.contains("passing through wall `floor`"),
+        "{}",
+        s.reason
+    );
+    assert_eq!(sim.removed, 0);
+    assert_eq!(sim.particles.len(), 1);
+    let z = sim.particles.x[0][2];
+    assert!(z <= 0.0 && z > -0.0005, "centre at z = {z}");
+}

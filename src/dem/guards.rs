@@ -8,6 +8,8 @@
 //! lost:          removed <= lost_fraction (removed + present)
 //! overlap:       (r_i + r_j - |x_i - x_j|) / min(r_i, r_j) <= accepted_overlap
 //!                (at the start and after each insertion, minimum image)
+//! wall:          wall overlap <= r (the centre has not reached the surface; a plane lets a
+//!                sphere go once it is wholly behind, at overlap 2 r)
 //! ```
 //! Why the build is often enough: the skin check rebuilds the lists at the step after some
 //! particle drifted further than `rebuild_distance` since the last build, and that distance is
@@ -15,13 +17,14 @@
 //! the next step. A non-finite position fails the skin comparison (`!(d2 <= lim2)`), so it
 //! triggers a build too. A particle moving less than half its radius per step cannot cross a
 //! wall in one step; a contact resolved that coarsely blows up within a few steps, and the
-//! guard stops it there.
+//! guard stops it there. A particle pressed through a wall slowly must move a radius from
+//! overlap r to 2 r, more than the rebuild distance, so a build sees it on the way.
 //!
 //! May import: `dem::particles`, `dem::neighbours`, `dem::walls`, serde.
 
 use crate::dem::neighbours::{Domain, NeighbourList};
 use crate::dem::particles::{Particles, V3};
-use crate::dem::walls::{Shape, Wall};
+use crate::dem::walls::{Shape, Wall, WallContacts};
 use serde::Deserialize;
 
 /// Largest displacement per step, as a fraction of the particle's radius.
@@ -247,6 +250,50 @@ pub fn too_fast_message(p: &Particles, i: usize, ratio: f64, dt: f64) -> String 
         p.id[i],
         speed * dt,
         STEP_FRACTION * r / speed.max(1e-300)
+    )
+}
+
+/// The first particle whose centre has reached a wall's surface (overlap above its radius:
+/// it is passing through; one more radius and the wall lets it go): (particle, wall, overlap).
+pub fn through_wall(
+    p: &Particles,
+    wc: &WallContacts,
+    walls: &[Wall],
+) -> Option<(usize, usize, f64)> {
+    if wc.first.len() != p.len() + 1 {
+        return None;
+    }
+    for i in 0..p.len() {
+        let r = p.radius[i];
+        for el in &wc.element[wc.first[i] as usize..wc.first[i + 1] as usize] {
+            let w = el.wall as usize;
+            if let Some(c) = walls[w].element_contact(el.element, &p.x[i], r) {
+                if c.overlap > r {
+                    return Some((i, w, c.overlap));
+                }
+            }
+        }
+    }
+    None
+}
+
+/// The message for particle i passing through wall w.
+pub fn through_wall_message(
+    p: &Particles,
+    walls: &[Wall],
+    i: usize,
+    w: usize,
+    overlap: f64,
+) -> String {
+    let r = p.radius[i];
+    format!(
+        "particle {} (radius {r:e} m) is passing through wall `{}`: its centre is {:.3e} m beyond the surface (overlap {:.3} radii), at x = {} m, v = {} m/s. The contact is far too soft or too coarsely resolved for the load: reduce dt or the speeds, or raise the wall's stiffness",
+        p.id[i],
+        walls[w].name,
+        overlap - r,
+        overlap / r,
+        fmt_v(&p.x[i]),
+        fmt_v(&p.v[i])
     )
 }
 

@@ -186,6 +186,12 @@ impl Simulation {
             &self.walls,
             self.nbr.skin,
         );
+        if let Some((i, w, o)) =
+            guards::through_wall(&self.particles, &self.wall_contacts, &self.walls)
+        {
+            let msg = guards::through_wall_message(&self.particles, &self.walls, i, w, o);
+            return Err(self.stop(msg));
+        }
         if self.guards.overlaps_due {
             self.guards.overlaps_due = false;
             let lim = self.guards.accepted_overlap;
