@@ -145,7 +145,8 @@ impl Guards {
 }
 
 /// True when every non-periodic face of the box carries a plane wall facing into the domain
-/// (normal along the face's inward axis).
+/// (normal along the face's inward axis) on or inside the face (a plane outside lets
+/// particles leave before they reach it).
 pub fn closed_domain(dom: &Domain, walls: &[Wall]) -> bool {
     (0..3).all(|k| {
         dom.periodic[k]
@@ -153,7 +154,12 @@ pub fn closed_domain(dom: &Domain, walls: &[Wall]) -> bool {
                 walls.iter().any(|w| match &w.shape {
                     Shape::Plane(p) => {
                         let n = p.normal / p.normal.norm();
-                        (n[k] * s - 1.0).abs() < 1e-9
+                        let inside = if *s > 0.0 {
+                            p.point[k] >= dom.min[k]
+                        } else {
+                            p.point[k] <= dom.max[k]
+                        };
+                        (n[k] * s - 1.0).abs() < 1e-9 && inside
                     }
                     _ => false,
                 })

@@ -329,21 +329,26 @@ impl Seams {
         )
     }
 
-    /// The shifts (multiples of the period) that bring x[k] into [a, b], along axis k.
-    fn shifts(&self, k: usize, x: f64, a: f64, b: f64, out: &mut Vec<f64>) {
-        out.clear();
-        let l = self.domain.max[k] - self.domain.min[k];
-        let all: &[f64] = if self.domain.periodic[k] {
-            &[0.0, 1.0, -1.0]
-        } else {
-            &[0.0]
-        };
-        for s in all {
-            let y = x + s * l;
-            if y >= a && y <= b {
-                out.push(s * l);
+    /// The shifts (multiples of the period) that bring x[k] into [a, b], along axis k, into
+    /// `out`; returns how many (none: no image of x reaches the range).
+    #[inline]
+    fn shifts(&self, k: usize, x: f64, a: f64, b: f64, out: &mut [f64; 3]) -> usize {
+        let mut n = 0;
+        if x >= a && x <= b {
+            out[0] = 0.0;
+            n = 1;
+        }
+        if self.domain.periodic[k] {
+            let l = self.domain.max[k] - self.domain.min[k];
+            for s in [l, -l] {
+                let y = x + s;
+                if y >= a && y <= b {
+                    out[n] = s;
+                    n += 1;
+                }
             }
         }
+        n
     }
 }
 
@@ -454,20 +459,23 @@ impl OverlapGrid {
     /// region's bounds `lo`, `hi` (across a seam they are the neighbours a new sphere sees).
     fn insert_images(&mut self, p: V3, r: f64, seams: &Seams, bounds: &(Vec3, Vec3), reach: f64) {
         let (lo, hi) = bounds;
-        let mut sh: [Vec<f64>; 3] = Default::default();
+        let mut sh = [[0.0; 3]; 3];
+        let mut n = [0usize; 3];
         for k in 0..3 {
-            let mut out = Vec::with_capacity(3);
-            seams.shifts(k, p[k], lo[k] - reach, hi[k] + reach, &mut out);
-            sh[k] = out;
+            n[k] = seams.shifts(k, p[k], lo[k] - reach, hi[k] + reach, &mut sh[k]);
+            if n[k] == 0 {
+                return;
+            }
         }
-        for sx in &sh[0] {
-            for sy in &sh[1] {
-                for sz in &sh[2] {
+        for sx in &sh[0][..n[0]] {
+            for sy in &sh[1][..n[1]] {
+                for sz in &sh[2][..n[2]] {
                     self.insert(p + V3::new(*sx, *sy, *sz), r);
                 }
             }
         }
     }
+
     /// True when a sphere (p, r) overlaps a stored sphere; valid for r <= size/2 and stored radii <= size/2.
     fn overlaps(&self, p: &V3, r: f64) -> bool {
         let (a, b, c) = self.key(p);
