@@ -350,11 +350,12 @@ fn losing_more_than_the_allowed_fraction_stops_naming_count_and_face() {
 
 #[test]
 fn a_particle_pressed_through_a_wall_stops_the_run_naming_the_wall() {
-    // a sphere on a soft floor (E 1e5 Pa) under 5e4 m/s^2: the Hertz overlap in equilibrium,
+    // a dense sphere (rho 12500) on a soft floor (E 1e5 Pa) under 1e4 m/s^2 (the largest
+    // gravity the input accepts): the Hertz overlap in equilibrium,
     // (m g / (4/3 E* sqrt(r)))^(2/3) = 1.16 mm, is 2.3 radii: the sphere sinks slowly through
     // the floor (a plane lets it go once wholly behind it, at 2 radii). The guard stops the
     // run when its centre reaches the surface, before it is lost
-    let json = closed_box(r#""dt": 1e-5, "gravity": [0, 0, -5e4]"#)
+    let json = closed_box(r#""dt": 1e-5, "gravity": [0, 0, -1e4]"#)
         .replace("1e9", "1e5")
         .replace(
             r#""normal": [0, 0, 1], "material": "w" }"#,
@@ -368,7 +369,7 @@ fn a_particle_pressed_through_a_wall_stops_the_run_naming_the_wall() {
         V3::new(0.008, 0.008, 0.0005),
         V3::zeros(),
         0.0005,
-        2500.0,
+        12500.0,
         m,
     );
     sim.start().unwrap();

@@ -524,7 +524,8 @@ fn coupled_case(name: &str, dem_extra: &str) -> PathBuf {
     .unwrap();
     std::fs::write(
         dir.join("system/controlDict"),
-        "deltaT 5e-5;\nadjustTimeStep no;\n",
+        // the run's span equals the DEM's (0 to end_time 2e-5 s): check compares them
+        "deltaT 5e-5;\nadjustTimeStep no;\nstartFrom startTime;\nstartTime 0;\nendTime 2e-5;\n",
     )
     .unwrap();
     dir
@@ -554,14 +555,14 @@ fn check_runs_the_coupled_checks_of_the_handshake() {
     );
     std::fs::remove_file(dir.join("constant/g")).unwrap();
     // a fluid step that does not divide the coupling interval
-    std::fs::write(dir.join("system/controlDict"), "deltaT 3e-5;\n").unwrap();
+    std::fs::write(dir.join("system/controlDict"), "deltaT 3e-5;\nstartTime 0;\nendTime 2e-5;\n").unwrap();
     let (code, out) = check(&dir);
     assert_ne!(code, 0, "{out}");
     assert!(
         out.contains("not a whole multiple") && out.contains("deltaT 0.00003"),
         "{out}"
     );
-    std::fs::write(dir.join("system/controlDict"), "deltaT 5e-5;\n").unwrap();
+    std::fs::write(dir.join("system/controlDict"), "deltaT 5e-5;\nstartTime 0;\nendTime 2e-5;\n").unwrap();
     // a compressed mesh, which the DEM side cannot read
     let mesh = dir.join("constant/polyMesh");
     std::fs::create_dir_all(&mesh).unwrap();
