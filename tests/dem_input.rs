@@ -577,3 +577,50 @@ fn check_runs_the_coupled_checks_of_the_handshake() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Splits a CSV line as RFC 4180 reads it (quoted fields, doubled quotes inside).
+fn csv_fields(line: &str) -> Vec<String> {
+    let (mut out, mut cur, mut quoted, mut chars) =
+        (Vec::new(), String::new(), false, line.chars().peekable());
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(std::mem::take(&mut cur)),
+            _ => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+#[test]
+fn wall_names_with_commas_or_quotes_keep_the_load_columns_apart() {
+    let json = GOOD.replace(
+        r#""material": "glass" } ]"#,
+        r#""material": "glass", "name": "floor, \"left\"" } ]"#,
+    );
+    let dir = case_with("csv-names", &json);
+    let (code, err) = run(&dir);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(dir.join("post/wall_loads.csv")).unwrap();
+    let mut lines = text.lines();
+    let header = csv_fields(lines.next().unwrap());
+    assert_eq!(
+        header,
+        [
+            "time",
+            "floor, \"left\"_Fx",
+            "floor, \"left\"_Fy",
+            "floor, \"left\"_Fz"
+        ],
+        "{text}"
+    );
+    for l in lines {
+        assert_eq!(csv_fields(l).len(), header.len(), "{text}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

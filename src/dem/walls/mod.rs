@@ -207,12 +207,25 @@ impl Wall {
 }
 
 /// CSV columns of the wall loads, `,<name>_Fx,<name>_Fy,<name>_Fz` per wall (after a time
-/// column), for the DEM's `post/wall_loads.csv` and the coupled `post/dem_monitor.csv`.
+/// column), for the DEM's `post/wall_loads.csv` and the coupled `post/dem_monitor.csv`; a
+/// name with a comma, quote or line break is quoted (RFC 4180), so the columns stay apart.
 pub fn load_columns(walls: &[Wall]) -> String {
     walls
         .iter()
-        .map(|w| format!(",{0}_Fx,{0}_Fy,{0}_Fz", w.name))
+        .flat_map(|w| {
+            ["Fx", "Fy", "Fz"].map(|c| format!(",{}", csv_field(&format!("{}_{c}", w.name))))
+        })
         .collect()
+}
+
+/// A CSV field as RFC 4180 writes it: quoted (inner quotes doubled) if it holds a comma, a
+/// quote or a line break, else as is.
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
 }
 
 /// The values of [`load_columns`]: the force of the particles on each wall [N].
