@@ -478,6 +478,14 @@ impl Config {
         }
         if let Some(c) = &self.coupling {
             positive("coupling.coupling_time", c.coupling_time)?;
+            if c.coupling_time > self.end_time {
+                bail!(
+                    "at `coupling.coupling_time`: {:e} s: expected at most the end time {:e} s \
+                     (a longer interval never exchanges)",
+                    c.coupling_time,
+                    self.end_time
+                );
+            }
             let k = c.coupling_time / self.dt;
             if (k - k.round()).abs() > 1e-6 * k.max(1.0) || k.round() < 1.0 {
                 bail!(
