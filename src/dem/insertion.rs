@@ -515,8 +515,25 @@ fn grid_with_existing(
     let mut g = OverlapGrid::new(2.0 * rmax * 1.0001);
     let bounds = region_bounds(reg);
     let reach = 2.0 * rmax;
+    let (lo, hi) = &bounds;
+    let near = |x: &V3, k: usize| x[k] >= lo[k] - reach && x[k] <= hi[k] + reach;
     for i in 0..parts.len() {
-        g.insert_images(parts.x[i], parts.radius[i], seams, &bounds, reach);
+        let x = &parts.x[i];
+        // the cheap test first (most particles are far from a small region), images only
+        // for what may reach it through a periodic face
+        if (0..3).all(|k| seams.domain.periodic[k] || near(x, k)) {
+            let dom = &seams.domain;
+            let imaged = (0..3).any(|k| {
+                let l = dom.max[k] - dom.min[k];
+                dom.periodic[k]
+                    && (!near(x, k) || x[k] + l <= hi[k] + reach || x[k] - l >= lo[k] - reach)
+            });
+            if imaged {
+                g.insert_images(*x, parts.radius[i], seams, &bounds, reach);
+            } else {
+                g.insert(*x, parts.radius[i]);
+            }
+        }
     }
     (g, reach)
 }
