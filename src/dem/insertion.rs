@@ -589,7 +589,8 @@ impl Inserter {
     }
 
     /// Inserts what is due at time t; returns the number inserted. `index` names the command
-    /// in errors.
+    /// in errors; `dom` gives the periodic faces a packing continues through.
+    #[allow(clippy::too_many_arguments)]
     pub fn insert_due(
         &mut self,
         index: usize,
