@@ -340,7 +340,8 @@ fn values_accepted_before_but_wrong_are_refused_with_the_bound() {
         &json,
         &["at `gravity`", "1e9", "at most 1e4 m/s^2"],
     );
-    let json = GOOD.replace(
+    // (the coupling interval within the end time, so that kslMax is what is wrong)
+    let json = GOOD.replace(r#""end_time": 2e-5"#, r#""end_time": 2e-4"#).replace(
         r#""dt": 2e-6"#,
         r#""coupling": { "coupling_time": 1e-4, "voidage": { "model": "centre" },
     "forces": { "modelType": "B", "forces": [ { "model": "DiFelice" }, { "model": "buoyancy" } ] },
@@ -506,7 +507,8 @@ fn the_memory_estimate_does_not_grow_with_the_number_of_walls() {
 
 /// A coupled case folder: the DEM input and OpenFOAM's constant/couplingProperties.
 fn coupled_case(name: &str, dem_extra: &str) -> PathBuf {
-    let json = GOOD.replace(
+    // two coupling intervals (the interval may not exceed the end time)
+    let json = GOOD.replace(r#""end_time": 2e-5"#, r#""end_time": 2e-4"#).replace(
         r#""dt": 2e-6"#,
         &format!(
             r#""coupling": {{ "coupling_time": 1e-4, "voidage": {{ "model": "centre" }},
@@ -524,8 +526,8 @@ fn coupled_case(name: &str, dem_extra: &str) -> PathBuf {
     .unwrap();
     std::fs::write(
         dir.join("system/controlDict"),
-        // the run's span equals the DEM's (0 to end_time 2e-5 s): check compares them
-        "deltaT 5e-5;\nadjustTimeStep no;\nstartFrom startTime;\nstartTime 0;\nendTime 2e-5;\n",
+        // the run's span equals the DEM's (0 to end_time 2e-4 s): check compares them
+        "deltaT 5e-5;\nadjustTimeStep no;\nstartFrom startTime;\nstartTime 0;\nendTime 2e-4;\n",
     )
     .unwrap();
     dir
@@ -555,14 +557,14 @@ fn check_runs_the_coupled_checks_of_the_handshake() {
     );
     std::fs::remove_file(dir.join("constant/g")).unwrap();
     // a fluid step that does not divide the coupling interval
-    std::fs::write(dir.join("system/controlDict"), "deltaT 3e-5;\nstartTime 0;\nendTime 2e-5;\n").unwrap();
+    std::fs::write(dir.join("system/controlDict"), "deltaT 3e-5;\nstartTime 0;\nendTime 2e-4;\n").unwrap();
     let (code, out) = check(&dir);
     assert_ne!(code, 0, "{out}");
     assert!(
         out.contains("not a whole multiple") && out.contains("deltaT 0.00003"),
         "{out}"
     );
-    std::fs::write(dir.join("system/controlDict"), "deltaT 5e-5;\nstartTime 0;\nendTime 2e-5;\n").unwrap();
+    std::fs::write(dir.join("system/controlDict"), "deltaT 5e-5;\nstartTime 0;\nendTime 2e-4;\n").unwrap();
     // a compressed mesh, which the DEM side cannot read
     let mesh = dir.join("constant/polyMesh");
     std::fs::create_dir_all(&mesh).unwrap();
