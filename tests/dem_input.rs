@@ -341,13 +341,15 @@ fn values_accepted_before_but_wrong_are_refused_with_the_bound() {
         &["at `gravity`", "1e9", "at most 1e4 m/s^2"],
     );
     // (the coupling interval within the end time, so that kslMax is what is wrong)
-    let json = GOOD.replace(r#""end_time": 2e-5"#, r#""end_time": 2e-4"#).replace(
-        r#""dt": 2e-6"#,
-        r#""coupling": { "coupling_time": 1e-4, "voidage": { "model": "centre" },
+    let json = GOOD
+        .replace(r#""end_time": 2e-5"#, r#""end_time": 2e-4"#)
+        .replace(
+            r#""dt": 2e-6"#,
+            r#""coupling": { "coupling_time": 1e-4, "voidage": { "model": "centre" },
     "forces": { "modelType": "B", "forces": [ { "model": "DiFelice" }, { "model": "buoyancy" } ] },
     "averaging": { "kslMax": -1 } },
   "dt": 2e-6"#,
-    );
+        );
     expect_error(
         "kslmax",
         &json,
@@ -557,14 +559,22 @@ fn check_runs_the_coupled_checks_of_the_handshake() {
     );
     std::fs::remove_file(dir.join("constant/g")).unwrap();
     // a fluid step that does not divide the coupling interval
-    std::fs::write(dir.join("system/controlDict"), "deltaT 3e-5;\nstartTime 0;\nendTime 2e-4;\n").unwrap();
+    std::fs::write(
+        dir.join("system/controlDict"),
+        "deltaT 3e-5;\nstartTime 0;\nendTime 2e-4;\n",
+    )
+    .unwrap();
     let (code, out) = check(&dir);
     assert_ne!(code, 0, "{out}");
     assert!(
         out.contains("not a whole multiple") && out.contains("deltaT 0.00003"),
         "{out}"
     );
-    std::fs::write(dir.join("system/controlDict"), "deltaT 5e-5;\nstartTime 0;\nendTime 2e-4;\n").unwrap();
+    std::fs::write(
+        dir.join("system/controlDict"),
+        "deltaT 5e-5;\nstartTime 0;\nendTime 2e-4;\n",
+    )
+    .unwrap();
     // a compressed mesh, which the DEM side cannot read
     let mesh = dir.join("constant/polyMesh");
     std::fs::create_dir_all(&mesh).unwrap();

@@ -339,7 +339,6 @@ pub fn openfoam_span(case: &Path) -> Result<(f64, f64)> {
     Ok((start, end))
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

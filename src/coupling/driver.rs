@@ -296,7 +296,11 @@ impl<'a> Coupling<'a> {
              `coupling.forces.fluidVelocity` \"cell\": expected \"interpolated\""
         );
         let props = dem_api::register(sim, forces.needs_slip_history(), spec.coupling_time)?;
-        let sharing = Sharing::plan(hs.n_of_ranks, sim.threads(), crate::case::preflight::online_cpus());
+        let sharing = Sharing::plan(
+            hs.n_of_ranks,
+            sim.threads(),
+            crate::case::preflight::online_cpus(),
+        );
         if let Some(s) = &sharing {
             eprintln!(
                 "coupled: the DEM runs on {} threads, on {} while OpenFOAM's {} rank(s) solve (the {} CPUs are shared)",
