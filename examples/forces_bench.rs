@@ -12,7 +12,7 @@ use std::time::Instant;
 fn main() -> anyhow::Result<()> {
     let (np, nc, reps) = (24_750usize, 5_400usize, 50);
     let mut set = ForceSet::from_json(
-        r#"{"modelType": "A", "forces": [{"model": "KochHill"}, {"model": "pressureGradient"},
+        r#"{"model_type": "A", "forces": [{"model": "KochHill"}, {"model": "pressureGradient"},
             {"model": "viscousStress"}]}"#,
     )?;
     let u: Vec<_> = (0..nc)

@@ -303,8 +303,8 @@ fn bad_weights_and_settings_are_refused() {
         &mut out,
     )
     .unwrap_err();
-    assert!(format!("{e:#}").contains("kslMax = -1"), "{e:#}");
-    let cfg: Result<AveragingConfig, _> = serde_json::from_str(r#"{"kslMax": 1e6, "cap": 2}"#);
+    assert!(format!("{e:#}").contains("ksl_max = -1"), "{e:#}");
+    let cfg: Result<AveragingConfig, _> = serde_json::from_str(r#"{"ksl_max": 1e6, "cap": 2}"#);
     assert!(cfg.unwrap_err().to_string().contains("cap"));
 }
 

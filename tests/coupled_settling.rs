@@ -173,14 +173,14 @@ fn lift_runs_coupled_and_vanishes_in_fluid_at_rest() {
 fn model_type_mismatch_is_refused_by_check_and_by_both_sides() {
     let _g = setup();
     let case = copy_case("settling", "model-mismatch");
-    // the DEM's dem.json has modelType "A"
+    // the DEM's dem.json has model_type "A"
     set_entry(&case.join("constant/couplingProperties"), "model", "B");
     sh_ok(&case, "blockMesh > log.blockMesh 2>&1");
     let c = sh(&case, "\"$FOAMDEM\" check . 2>&1");
     for needle in [
         "model type mismatch",
         "constant/couplingProperties has `model B;`",
-        "DEM/dem.json has `coupling.forces.modelType` \"A\"",
+        "DEM/dem.json has `coupling.forces.model_type` \"A\"",
     ] {
         assert!(
             !c.ok && c.log.contains(needle),
@@ -205,10 +205,10 @@ fn model_type_mismatch_is_refused_by_check_and_by_both_sides() {
         // the DEM side
         "foamdem: error: model type mismatch: OpenFOAM's",
         "constant/couplingProperties has `model B;` but the DEM's",
-        "DEM/dem.json has `coupling.forces.modelType` \"A\"",
+        "DEM/dem.json has `coupling.forces.model_type` \"A\"",
         // the OpenFOAM side
         "FOAM FATAL ERROR",
-        "couplingProperties has model B but the DEM's coupling.forces.modelType (DEM/dem.json) is A",
+        "couplingProperties has model B but the DEM's coupling.forces.model_type (DEM/dem.json) is A",
     ] {
         assert!(r.log.contains(needle), "no `{needle}` in the output:\n{}", r.log);
     }

@@ -340,14 +340,14 @@ fn values_accepted_before_but_wrong_are_refused_with_the_bound() {
         &json,
         &["at `gravity`", "1e9", "at most 1e4 m/s^2"],
     );
-    // (the coupling interval within the end time, so that kslMax is what is wrong)
+    // (the coupling interval within the end time, so that ksl_max is what is wrong)
     let json = GOOD
         .replace(r#""end_time": 2e-5"#, r#""end_time": 2e-4"#)
         .replace(
             r#""dt": 2e-6"#,
             r#""coupling": { "coupling_time": 1e-4, "voidage": { "model": "centre" },
-    "forces": { "modelType": "B", "forces": [ { "model": "DiFelice" }, { "model": "buoyancy" } ] },
-    "averaging": { "kslMax": -1 } },
+    "forces": { "model_type": "B", "forces": [ { "model": "DiFelice" }, { "model": "buoyancy" } ] },
+    "averaging": { "ksl_max": -1 } },
   "dt": 2e-6"#,
         );
     expect_error(
@@ -355,7 +355,7 @@ fn values_accepted_before_but_wrong_are_refused_with_the_bound() {
         &json,
         &[
             "at `coupling.averaging`",
-            "kslMax = -1",
+            "ksl_max = -1",
             "expected a finite upper limit > 0",
         ],
     );
@@ -514,7 +514,7 @@ fn coupled_case(name: &str, dem_extra: &str) -> PathBuf {
         r#""dt": 2e-6"#,
         &format!(
             r#""coupling": {{ "coupling_time": 1e-4, "voidage": {{ "model": "centre" }},
-    "forces": {{ "modelType": "B", {dem_extra} "forces": [ {{ "model": "DiFelice" }}, {{ "model": "buoyancy" }} ] }} }},
+    "forces": {{ "model_type": "B", {dem_extra} "forces": [ {{ "model": "DiFelice" }}, {{ "model": "buoyancy" }} ] }} }},
   "dt": 2e-6"#
         ),
     );
@@ -537,8 +537,8 @@ fn coupled_case(name: &str, dem_extra: &str) -> PathBuf {
 
 #[test]
 fn check_runs_the_coupled_checks_of_the_handshake() {
-    // hydrostaticInPressure false with no constant/g: consistent, passes
-    let dir = coupled_case("coupled-ok", r#""hydrostaticInPressure": false,"#);
+    // hydrostatic_in_pressure false with no constant/g: consistent, passes
+    let dir = coupled_case("coupled-ok", r#""hydrostatic_in_pressure": false,"#);
     let (code, out) = check(&dir);
     assert_eq!(code, 0, "{out}");
     assert!(
@@ -554,7 +554,7 @@ fn check_runs_the_coupled_checks_of_the_handshake() {
     let (code, out) = check(&dir);
     assert_ne!(code, 0, "{out}");
     assert!(
-        out.contains("hydrostaticInPressure") && out.contains("constant/g present"),
+        out.contains("hydrostatic_in_pressure") && out.contains("constant/g present"),
         "{out}"
     );
     std::fs::remove_file(dir.join("constant/g")).unwrap();
@@ -636,4 +636,113 @@ fn wall_names_with_commas_or_quotes_keep_the_load_columns_apart() {
         assert_eq!(csv_fields(l).len(), header.len(), "{text}");
     }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn camel_case_keys_of_earlier_versions_are_refused_with_their_new_name() {
+    // the DEM input is snake_case throughout; the old coupling keys name their replacement
+    let coupled = |voidage: &str, forces: &str, averaging: &str| {
+        GOOD.replace(r#""end_time": 2e-5"#, r#""end_time": 2e-4"#)
+            .replace(
+                r#""dt": 2e-6"#,
+                &format!(
+                    r#""coupling": {{ "coupling_time": 1e-4, "voidage": {voidage},
+    "forces": {forces}, "averaging": {averaging} }},
+  "dt": 2e-6"#
+                ),
+            )
+    };
+    let forces_ok = r#"{ "model_type": "B", "hydrostatic_in_pressure": false, "forces": [ { "model": "DiFelice" } ] }"#;
+    for (name, json, old, path) in [
+        (
+            "old-alphamin",
+            coupled(
+                r#"{ "model": "divided", "alphaMin": 0.3 }"#,
+                forces_ok,
+                "{}",
+            ),
+            ("alphaMin", "alpha_min"),
+            "coupling.voidage",
+        ),
+        (
+            "old-modeltype",
+            coupled(
+                r#"{ "model": "centre" }"#,
+                r#"{ "modelType": "B", "forces": [ { "model": "DiFelice" } ] }"#,
+                "{}",
+            ),
+            ("modelType", "model_type"),
+            "coupling.forces",
+        ),
+        (
+            "old-kslmax",
+            coupled(
+                r#"{ "model": "centre" }"#,
+                forces_ok,
+                r#"{ "kslMax": 1e9 }"#,
+            ),
+            ("kslMax", "ksl_max"),
+            "coupling.averaging",
+        ),
+        (
+            "old-cvm",
+            coupled(
+                r#"{ "model": "centre" }"#,
+                r#"{ "model_type": "B", "hydrostatic_in_pressure": false, "forces": [ { "model": "virtualMass", "Cvm": 0.5 } ] }"#,
+                "{}",
+            ),
+            ("Cvm", "cvm"),
+            "coupling.forces.forces[0]",
+        ),
+    ] {
+        let (o, n) = old;
+        let msg = format!("`{o}` is now `{n}`");
+        expect_error(name, &json, &[&format!("at `{path}"), &msg]);
+    }
+}
+
+#[test]
+fn a_model_without_settings_may_be_named_alone() {
+    use foamdem::case::Config;
+    // "rolling": "cdt" is {"model": "cdt"}; likewise contact, voidage and force entries
+    let base = GOOD.replace(r#""end_time": 2e-5"#, r#""end_time": 2e-4"#);
+    let long = base.replace(
+        r#""dt": 2e-6"#,
+        r#""rolling": { "model": "cdt" }, "coupling": { "coupling_time": 1e-4, "voidage": { "model": "divided" },
+    "forces": { "model_type": "B", "forces": [ { "model": "DiFelice" }, { "model": "buoyancy" } ] } },
+  "dt": 2e-6"#,
+    );
+    let short = base.replace(
+        r#""dt": 2e-6"#,
+        r#""rolling": "cdt", "coupling": { "coupling_time": 1e-4, "voidage": "divided",
+    "forces": { "model_type": "B", "forces": [ "DiFelice", "buoyancy" ] } },
+  "dt": 2e-6"#,
+    );
+    let a = Config::parse(&long, "long").unwrap();
+    let b = Config::parse(&short, "short").unwrap();
+    assert_eq!(format!("{:?}", a.rolling), format!("{:?}", b.rolling));
+    let (ca, cb) = (a.coupling.unwrap(), b.coupling.unwrap());
+    assert_eq!(ca.voidage, cb.voidage);
+    assert_eq!(ca.forces, cb.forces);
+    // an unknown name lists the laws; a law that needs settings says which
+    let e = Config::parse(
+        &short.replace(r#""rolling": "cdt""#, r#""rolling": "cdx""#),
+        "bad",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("at `rolling") && e.contains("cdx") && e.contains("cdt"),
+        "{e}"
+    );
+    let e = Config::parse(
+        &base.replace(
+            r#""contact": { "model": "hertzMindlin" }"#,
+            r#""contact": "hooke""#,
+        ),
+        "hooke",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("at `contact") && e.contains("kn"), "{e}");
 }

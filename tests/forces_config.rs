@@ -18,9 +18,9 @@ fn err(json: &str) -> String {
 #[test]
 fn consistent_sets_are_accepted() {
     let a = ForcesConfig::from_json(
-        r#"{"modelType": "A", "forces": [{"model": "KochHill"}, {"model": "pressureGradient"},
-            {"model": "viscousStress"}, {"model": "virtualMass", "Cvm": 0.5},
-            {"model": "lift", "correction": "Mei"}], "fluidVelocity": "interpolated"}"#,
+        r#"{"model_type": "A", "forces": [{"model": "KochHill"}, {"model": "pressureGradient"},
+            {"model": "viscousStress"}, {"model": "virtualMass", "cvm": 0.5},
+            {"model": "lift", "correction": "Mei"}], "fluid_velocity": "interpolated"}"#,
     )
     .expect("model A set");
     assert_eq!(a.model_type, ModelType::A);
@@ -29,14 +29,14 @@ fn consistent_sets_are_accepted() {
     let set = ForceSet::new(&a).expect("valid");
     assert_eq!(set.drag_law(), DragChoice::KochHill);
     let b = ForceSet::from_json(
-        r#"{"modelType": "B", "forces": [{"model": "DiFelice"}, {"model": "buoyancy"}]}"#,
+        r#"{"model_type": "B", "forces": [{"model": "DiFelice"}, {"model": "buoyancy"}]}"#,
     )
     .expect("model B set");
     assert_eq!(b.model_type(), ModelType::B);
     assert_eq!(b.fluid_velocity(), FluidVelocity::Cell);
     // model A with p free of the hydrostatic part takes buoyancy
     ForceSet::from_json(
-        r#"{"modelType": "A", "hydrostaticInPressure": false, "forces": [{"model": "Beetstra"},
+        r#"{"model_type": "A", "hydrostatic_in_pressure": false, "forces": [{"model": "Beetstra"},
             {"model": "pressureGradient"}, {"model": "viscousStress"}, {"model": "buoyancy"}]}"#,
     )
     .expect("model A without hydrostatic p");
@@ -44,16 +44,17 @@ fn consistent_sets_are_accepted() {
 
 #[test]
 fn model_a_needs_pressure_gradient_and_viscous_forces() {
-    let e =
-        err(r#"{"modelType": "A", "forces": [{"model": "Gidaspow"}, {"model": "viscousStress"}]}"#);
+    let e = err(
+        r#"{"model_type": "A", "forces": [{"model": "Gidaspow"}, {"model": "viscousStress"}]}"#,
+    );
     assert!(
-        e.contains("modelType \"A\"")
+        e.contains("model_type \"A\"")
             && e.contains("pressureGradient")
             && e.contains("-eps grad p"),
         "{e}"
     );
     let e = err(
-        r#"{"modelType": "A", "forces": [{"model": "Gidaspow"}, {"model": "pressureGradient"}]}"#,
+        r#"{"model_type": "A", "forces": [{"model": "Gidaspow"}, {"model": "pressureGradient"}]}"#,
     );
     assert!(
         e.contains("viscousStress") && e.contains("div(eps tau)"),
@@ -64,7 +65,7 @@ fn model_a_needs_pressure_gradient_and_viscous_forces() {
 #[test]
 fn model_a_refuses_double_buoyancy() {
     let e = err(
-        r#"{"modelType": "A", "forces": [{"model": "DiFelice"}, {"model": "pressureGradient"},
+        r#"{"model_type": "A", "forces": [{"model": "DiFelice"}, {"model": "pressureGradient"},
             {"model": "viscousStress"}, {"model": "buoyancy"}]}"#,
     );
     assert!(
@@ -72,11 +73,11 @@ fn model_a_refuses_double_buoyancy() {
         "{e}"
     );
     let e = err(
-        r#"{"modelType": "A", "hydrostaticInPressure": false, "forces": [{"model": "DiFelice"},
+        r#"{"model_type": "A", "hydrostatic_in_pressure": false, "forces": [{"model": "DiFelice"},
             {"model": "pressureGradient"}, {"model": "viscousStress"}]}"#,
     );
     assert!(
-        e.contains("hydrostaticInPressure false") && e.contains("buoyancy"),
+        e.contains("hydrostatic_in_pressure false") && e.contains("buoyancy"),
         "{e}"
     );
 }
@@ -84,34 +85,34 @@ fn model_a_refuses_double_buoyancy() {
 #[test]
 fn model_b_refuses_pressure_gradient_and_viscous_forces() {
     let e = err(
-        r#"{"modelType": "B", "forces": [{"model": "DiFelice"}, {"model": "pressureGradient"},
+        r#"{"model_type": "B", "forces": [{"model": "DiFelice"}, {"model": "pressureGradient"},
             {"model": "buoyancy"}]}"#,
     );
     assert!(
-        e.contains("forces[1]") && e.contains("pressureGradient") && e.contains("modelType \"B\""),
+        e.contains("forces[1]") && e.contains("pressureGradient") && e.contains("model_type \"B\""),
         "{e}"
     );
     let e = err(
-        r#"{"modelType": "B", "forces": [{"model": "DiFelice"}, {"model": "buoyancy"},
+        r#"{"model_type": "B", "forces": [{"model": "DiFelice"}, {"model": "buoyancy"},
             {"model": "viscousStress"}]}"#,
     );
     assert!(
         e.contains("forces[2]") && e.contains("viscousStress"),
         "{e}"
     );
-    let e = err(r#"{"modelType": "B", "forces": [{"model": "DiFelice"}]}"#);
+    let e = err(r#"{"model_type": "B", "forces": [{"model": "DiFelice"}]}"#);
     assert!(
-        e.contains("modelType \"B\" needs") && e.contains("buoyancy"),
+        e.contains("model_type \"B\" needs") && e.contains("buoyancy"),
         "{e}"
     );
 }
 
 #[test]
 fn exactly_one_drag_law() {
-    let e = err(r#"{"modelType": "B", "forces": [{"model": "buoyancy"}]}"#);
+    let e = err(r#"{"model_type": "B", "forces": [{"model": "buoyancy"}]}"#);
     assert!(e.contains("no drag law"), "{e}");
     let e = err(
-        r#"{"modelType": "B", "forces": [{"model": "DiFelice"}, {"model": "buoyancy"},
+        r#"{"model_type": "B", "forces": [{"model": "DiFelice"}, {"model": "buoyancy"},
             {"model": "KochHill"}]}"#,
     );
     assert!(
@@ -119,7 +120,7 @@ fn exactly_one_drag_law() {
         "{e}"
     );
     let e = err(
-        r#"{"modelType": "B", "forces": [{"model": "DiFelice"}, {"model": "buoyancy"},
+        r#"{"model_type": "B", "forces": [{"model": "DiFelice"}, {"model": "buoyancy"},
             {"model": "buoyancy"}]}"#,
     );
     assert!(
@@ -131,21 +132,21 @@ fn exactly_one_drag_law() {
 #[test]
 fn unknown_names_fields_and_bad_values_name_the_path() {
     let e =
-        err(r#"{"modelType": "B", "forces": [{"model": "DiFelice"}, {"model": "Archimedes"}]}"#);
+        err(r#"{"model_type": "B", "forces": [{"model": "DiFelice"}, {"model": "Archimedes"}]}"#);
     assert!(e.contains("forces[1]") && e.contains("Archimedes"), "{e}");
     let e = err(
-        r#"{"modelType": "B", "forces": [{"model": "DiFelice", "Cd": 1}, {"model": "buoyancy"}]}"#,
+        r#"{"model_type": "B", "forces": [{"model": "DiFelice", "Cd": 1}, {"model": "buoyancy"}]}"#,
     );
     assert!(e.contains("forces[0]") && e.contains("Cd"), "{e}");
-    let e = err(r#"{"modelType": "C", "forces": []}"#);
-    assert!(e.contains("modelType"), "{e}");
-    let e = err(r#"{"modelType": "B", "forces": [{"model": "DiFelice"}], "voidage": 1}"#);
+    let e = err(r#"{"model_type": "C", "forces": []}"#);
+    assert!(e.contains("model_type"), "{e}");
+    let e = err(r#"{"model_type": "B", "forces": [{"model": "DiFelice"}], "voidage": 1}"#);
     assert!(e.contains("voidage"), "{e}");
     let e = err(
-        r#"{"modelType": "B", "forces": [{"model": "DiFelice"}, {"model": "buoyancy"},
-            {"model": "virtualMass", "Cvm": -1}]}"#,
+        r#"{"model_type": "B", "forces": [{"model": "DiFelice"}, {"model": "buoyancy"},
+            {"model": "virtualMass", "cvm": -1}]}"#,
     );
-    assert!(e.contains("forces[2].Cvm = -1"), "{e}");
+    assert!(e.contains("forces[2].cvm = -1"), "{e}");
 }
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -210,12 +211,12 @@ impl Case {
 fn model_a_and_b_apply_their_forces() {
     let case = Case::new();
     let mut a = ForceSet::from_json(
-        r#"{"modelType": "A", "forces": [{"model": "DiFelice"}, {"model": "pressureGradient"},
+        r#"{"model_type": "A", "forces": [{"model": "DiFelice"}, {"model": "pressureGradient"},
             {"model": "viscousStress"}, {"model": "lift", "correction": "none"}]}"#,
     )
     .expect("A");
     let mut b = ForceSet::from_json(
-        r#"{"modelType": "B", "forces": [{"model": "DiFelice"}, {"model": "buoyancy"}]}"#,
+        r#"{"model_type": "B", "forces": [{"model": "DiFelice"}, {"model": "buoyancy"}]}"#,
     )
     .expect("B");
     let (mut fa, mut fb) = (ParticleForces::default(), ParticleForces::default());
@@ -269,7 +270,7 @@ fn model_a_and_b_apply_their_forces() {
 fn missing_fields_and_bad_cells_are_refused() {
     let case = Case::new();
     let mut a = ForceSet::from_json(
-        r#"{"modelType": "A", "forces": [{"model": "DiFelice"}, {"model": "pressureGradient"},
+        r#"{"model_type": "A", "forces": [{"model": "DiFelice"}, {"model": "pressureGradient"},
             {"model": "viscousStress"}]}"#,
     )
     .expect("A");
@@ -295,7 +296,7 @@ fn missing_fields_and_bad_cells_are_refused() {
     assert!(format!("{e:#}").contains("particle 0: cell 7"), "{e:#}");
     // "interpolated" without an interpolation
     let mut i = ForceSet::from_json(
-        r#"{"modelType": "B", "fluidVelocity": "interpolated",
+        r#"{"model_type": "B", "fluid_velocity": "interpolated",
             "forces": [{"model": "DiFelice"}, {"model": "buoyancy"}]}"#,
     )
     .expect("B interpolated");
@@ -309,7 +310,7 @@ fn missing_fields_and_bad_cells_are_refused() {
 fn interpolated_fluid_velocity_uses_the_callers_weights() {
     let case = Case::new();
     let mut set = ForceSet::from_json(
-        r#"{"modelType": "B", "fluidVelocity": "interpolated",
+        r#"{"model_type": "B", "fluid_velocity": "interpolated",
             "forces": [{"model": "SchillerNaumann"}, {"model": "buoyancy"}]}"#,
     )
     .expect("B interpolated");
@@ -334,7 +335,7 @@ fn interpolated_fluid_velocity_uses_the_callers_weights() {
 fn virtual_mass_uses_the_slip_change_over_the_interval() {
     let mut case = Case::new();
     let mut set = ForceSet::from_json(
-        r#"{"modelType": "B", "forces": [{"model": "DiFelice"}, {"model": "buoyancy"},
+        r#"{"model_type": "B", "forces": [{"model": "DiFelice"}, {"model": "buoyancy"},
             {"model": "virtualMass"}]}"#,
     )
     .expect("B with virtual mass");
@@ -374,10 +375,10 @@ fn model_a_and_b_give_the_same_particle_force_in_a_uniform_bed() {
         "SchillerNaumann",
     ] {
         let a_json = format!(
-            r#"{{"modelType": "A", "forces": [{{"model": "{drag}"}}, {{"model": "pressureGradient"}}, {{"model": "viscousStress"}}]}}"#
+            r#"{{"model_type": "A", "forces": [{{"model": "{drag}"}}, {{"model": "pressureGradient"}}, {{"model": "viscousStress"}}]}}"#
         );
         let b_json = format!(
-            r#"{{"modelType": "B", "forces": [{{"model": "{drag}"}}, {{"model": "buoyancy"}}]}}"#
+            r#"{{"model_type": "B", "forces": [{{"model": "{drag}"}}, {{"model": "buoyancy"}}]}}"#
         );
         let (mut a, mut b) = (
             ForceSet::from_json(&a_json).expect("A"),

@@ -37,7 +37,7 @@ fn lift_on(correction: &str, cells: &[u32], velocity: &[Vector3<f64>]) -> Partic
     let (u, w) = shear_cells();
     let eps = vec![1.0; N_CELLS];
     let mut set = ForceSet::from_json(&format!(
-        r#"{{"modelType": "B", "forces": [{{"model": "SchillerNaumann"}}, {{"model": "buoyancy"}},
+        r#"{{"model_type": "B", "forces": [{{"model": "SchillerNaumann"}}, {{"model": "buoyancy"}},
             {{"model": "lift", "correction": "{correction}"}}]}}"#
     ))
     .unwrap();

@@ -44,8 +44,8 @@ fn virtual_mass_follows_the_particles_through_a_reordering_neighbour_build() {
     sim.start().unwrap();
     let history = dem_api::register_slip_history(&mut sim).unwrap();
     let mut set = ForceSet::from_json(&format!(
-        r#"{{"modelType": "B", "forces": [{{"model": "SchillerNaumann"}}, {{"model": "buoyancy"}},
-            {{"model": "virtualMass", "Cvm": {CVM}}}]}}"#
+        r#"{{"model_type": "B", "forces": [{{"model": "SchillerNaumann"}}, {{"model": "buoyancy"}},
+            {{"model": "virtualMass", "cvm": {CVM}}}]}}"#
     ))
     .unwrap();
     assert!(set.needs_slip_history());

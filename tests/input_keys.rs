@@ -472,7 +472,7 @@ fn keys_named_in_the_readmes_are_accepted() {
                     "{file}: `{sp}`: `{name}` is not a key of the input"
                 ));
             }
-            // a dotted path from a top-level section: `coupling.forces.fluidVelocity`
+            // a dotted path from a top-level section: `coupling.forces.fluid_velocity`
             let parts: Vec<&str> = t.split('.').collect();
             let file_name = [
                 ".rs", ".md", ".csv", ".pvd", ".vtp", ".bin", ".json", ".png",

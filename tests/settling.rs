@@ -72,7 +72,7 @@ fn di_felice_terminal_velocity() {
 /// advanced by `substeps` exponential steps per coupling step. Returns the final velocity.
 fn settle(drag_model: &str, coupling_dt: f64, substeps: usize, t_end: f64) -> f64 {
     let cfg = format!(
-        r#"{{"modelType": "B", "forces": [{{"model": "{drag_model}"}}, {{"model": "buoyancy"}}]}}"#
+        r#"{{"model_type": "B", "forces": [{{"model": "{drag_model}"}}, {{"model": "buoyancy"}}]}}"#
     );
     let mut set = ForceSet::from_json(&cfg).expect("valid configuration");
     let gravity = Vector3::new(0.0, 0.0, -G);

@@ -1,5 +1,5 @@
 //! Voidage models on OpenFOAM meshes: conservation of particle volume (1e-10 relative), the
-//! weights, the alphaMin floor and its clipped volume, exact lattice shares, decomposed = serial.
+//! weights, the alpha_min floor and its clipped volume, exact lattice shares, decomposed = serial.
 
 mod common;
 
@@ -121,8 +121,8 @@ fn every_model_conserves_volume() {
     cleanup(&case);
 }
 
-/// alphaMin: particles overfilling one cell give alpha = alphaMin there and a clipped volume
-/// Vp - (1 - alphaMin) Vc.
+/// alpha_min: particles overfilling one cell give alpha = alpha_min there and a clipped volume
+/// Vp - (1 - alpha_min) Vc.
 #[test]
 fn alpha_floor_and_clipped_volume() {
     let case = block_mesh_case("void-clip", &box_dict([1.0, 1.0, 1.0], [4, 4, 4]), "ascii");

@@ -215,6 +215,24 @@ pub struct RestartSpec {
     pub accept_changes: Vec<String>,
 }
 
+/// The camelCase keys of earlier versions and their snake_case names.
+pub const RENAMED_KEYS: &[(&str, &str)] = &[
+    ("alphaMin", "alpha_min"),
+    ("pointsPerDiameter", "points_per_diameter"),
+    ("modelType", "model_type"),
+    ("hydrostaticInPressure", "hydrostatic_in_pressure"),
+    ("fluidVelocity", "fluid_velocity"),
+    ("kslMax", "ksl_max"),
+    ("Cvm", "cvm"),
+];
+
+/// The renamed key an "unknown field `x`" error is about, if it is one.
+fn renamed_key(msg: &str) -> Option<(&'static str, &'static str)> {
+    let rest = msg.strip_prefix("unknown field `")?;
+    let key = &rest[..rest.find('`')?];
+    RENAMED_KEYS.iter().copied().find(|(old, _)| *old == key)
+}
+
 /// Where a case lives: the case folder (for relative outputs) and the JSON file.
 #[derive(Debug, Clone)]
 pub struct CasePaths {
@@ -271,7 +289,12 @@ impl Config {
             let (below, msg) = split_marked_path(&msg);
             let path = join_path(&e.path().to_string(), below);
             let path = if path.is_empty() { ".".into() } else { path };
-            anyhow!("{origin}: at `{path}`: {msg}")
+            match renamed_key(msg) {
+                Some((old, new)) => anyhow!(
+                    "{origin}: at `{path}`: `{old}` is now `{new}` (the DEM input's keys are snake_case)"
+                ),
+                None => anyhow!("{origin}: at `{path}`: {msg}"),
+            }
         })?;
         // what follows the object (a second object, a stray brace) would be silently ignored
         de.end().map_err(|e| {

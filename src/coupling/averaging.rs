@@ -6,7 +6,7 @@
 //! Us_c   = sum_p w_pc V_p u_p / V_p,c              (volume weighted; 0 in an empty cell)
 //! D_c    = sum_p w_pc F_drag,p                     (exchanged drag in cell c)
 //! E_c    = sum_p w_pc F_exch,p                     (virtual mass, lift)
-//! Ksl_c  = min(|D_c| / (|U_c - Us_c| V_c), kslMax)
+//! Ksl_c  = min(|D_c| / (|U_c - Us_c| V_c), ksl_max)
 //! f_c    = (D_c + E_c) / V_c - Ksl_c (U_c - Us_c)  (explicit force density)
 //! ```
 //! Sign convention: `Ksl (U - Us) + f` is the force per unit cell volume that the fluid exerts
@@ -38,7 +38,7 @@ fn default_ksl_max() -> f64 {
 
 /// Averaging settings from the case.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "camelCase")]
+#[serde(deny_unknown_fields)]
 pub struct AveragingConfig {
     /// Upper limit of Ksl [kg/(m^3 s)]; drag beyond it goes to the explicit part.
     #[serde(default = "default_ksl_max")]
@@ -58,7 +58,7 @@ impl AveragingConfig {
     pub fn validate(&self) -> Result<()> {
         ensure!(
             self.ksl_max.is_finite() && self.ksl_max > 0.0,
-            "averaging.kslMax = {}: expected a finite upper limit > 0 [kg/(m^3 s)]",
+            "averaging.ksl_max = {}: expected a finite upper limit > 0 [kg/(m^3 s)]",
             self.ksl_max
         );
         Ok(())
@@ -99,7 +99,7 @@ pub struct CellExchange {
 /// What one averaging step did, for the log and the conservation check.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AveragingReport {
-    /// Cells where Ksl hit kslMax.
+    /// Cells where Ksl hit ksl_max.
     pub capped_cells: usize,
     /// Sum over particles of the exchanged forces [N].
     pub force_on_particles: Vector3<f64>,

@@ -1,6 +1,6 @@
 //! What `foamdem check` can compare between the DEM's input and the OpenFOAM case before any
 //! run: OpenFOAM's `constant/couplingProperties` (`model`, `couplingTime`) against the DEM's
-//! `coupling.forces.modelType` and `coupling.coupling_time`, controlDict's deltaT, constant/g
+//! `coupling.forces.model_type` and `coupling.coupling_time`, controlDict's deltaT, constant/g
 //! against `gravity`, the mesh as the DEM reads it. The handshake compares them again at run
 //! time (see `link`, `driver`); this catches the mistake without starting MPI.
 
@@ -96,7 +96,7 @@ fn split_statements(text: &str) -> Vec<String> {
 /// What `foamdem check` compares between a coupled case's DEM input and its OpenFOAM files
 /// (what the handshake compares again at run time): `constant/couplingProperties` (model,
 /// couplingTime) against the DEM's; `system/controlDict` deltaT dividing couplingTime;
-/// `constant/g` against `gravity` and `hydrostaticInPressure`; the mesh read as the DEM side
+/// `constant/g` against `gravity` and `hydrostatic_in_pressure`; the mesh read as the DEM side
 /// reads it. Returns the lines to print, or an error naming both files and both values.
 pub fn check_case(paths: &CasePaths, cfg: &Config, spec: &CouplingSpec) -> Result<Vec<String>> {
     let case = &paths.case_dir;
@@ -119,13 +119,13 @@ pub fn check_case(paths: &CasePaths, cfg: &Config, spec: &CouplingSpec) -> Resul
         // demPimpleFoam requires the entry; the function object would take A
         None => bail!(
             "{}: no `model` entry: expected `model {mine};` as the DEM's {} has \
-             `coupling.forces.modelType` \"{mine}\"",
+             `coupling.forces.model_type` \"{mine}\"",
             file.display(),
             dem_file.display()
         ),
         Some(of) if of != mine => bail!(
             "model type mismatch: {} has `model {of};` but {} has \
-             `coupling.forces.modelType` \"{mine}\": both sides must use the same formulation \
+             `coupling.forces.model_type` \"{mine}\": both sides must use the same formulation \
              (A: the fluid carries -alpha grad p and the particles get the pressure-gradient \
              force; B: the fluid carries -grad p), else the pressure gradient is counted twice \
              or not at all",
@@ -233,7 +233,7 @@ fn read_g(text: &str) -> Result<[f64; 3]> {
 }
 
 /// OpenFOAM's pressure holds the hydrostatic part exactly when it has `constant/g`; the DEM's
-/// force set must agree (`hydrostaticInPressure`), and both sides must use the same gravity.
+/// force set must agree (`hydrostatic_in_pressure`), and both sides must use the same gravity.
 pub fn check_gravity(file: &str, of_g: &[f64; 3], dem_g: &V3, hydrostatic: bool) -> Result<()> {
     let g = V3::new(of_g[0], of_g[1], of_g[2]);
     let of_has_g = g.norm() > 0.0;
@@ -246,7 +246,7 @@ pub fn check_gravity(file: &str, of_g: &[f64; 3], dem_g: &V3, hydrostatic: bool)
     }
     if of_has_g != hydrostatic {
         bail!(
-            "{file}: at `coupling.forces.hydrostaticInPressure`: {hydrostatic}, but OpenFOAM's p {} the hydrostatic part ({}): expected {}",
+            "{file}: at `coupling.forces.hydrostatic_in_pressure`: {hydrostatic}, but OpenFOAM's p {} the hydrostatic part ({}): expected {}",
             if of_has_g { "includes" } else { "excludes" },
             if of_has_g { "constant/g present" } else { "no constant/g" },
             if of_has_g { "true (and no buoyancy force)" } else { "false, with a buoyancy force" }

@@ -293,7 +293,7 @@ impl<'a> Coupling<'a> {
         anyhow::ensure!(
             face_alpha.is_none() || !matches!(forces.fluid_velocity(), FluidVelocity::Cell),
             "constant/couplingProperties sets dragVelocityFromFaces on, but {file} has \
-             `coupling.forces.fluidVelocity` \"cell\": expected \"interpolated\""
+             `coupling.forces.fluid_velocity` \"cell\": expected \"interpolated\""
         );
         let props = dem_api::register(sim, forces.needs_slip_history(), spec.coupling_time)?;
         let sharing = Sharing::plan(

@@ -18,7 +18,7 @@
 //! The drag's eps stays the cell's alpha; momentum is still exchanged as the particles' drag.
 //!
 //! Switch: `dragVelocityFromFaces on;` in `constant/couplingProperties`, used when the DEM's
-//! forces have `"fluidVelocity": "interpolated"`.
+//! forces have `"fluid_velocity": "interpolated"`.
 
 use crate::coupling::forces::FluidSampler;
 use crate::coupling::mesh::FluidMesh;

@@ -71,7 +71,7 @@ pub struct DemSide {
     pub dem_dt: f64,
     /// The version this side speaks; [`PROTOCOL_VERSION`] except in tests of the check.
     pub protocol_version: i64,
-    /// The DEM's model type (`coupling.forces.modelType`), refused unless it equals OpenFOAM's
+    /// The DEM's model type (`coupling.forces.model_type`), refused unless it equals OpenFOAM's
     /// `model` in constant/couplingProperties; None: not compared (`foamdem prescribe`).
     pub model: Option<PressureModel>,
     /// The DEM's input file, named in the messages.
@@ -881,7 +881,7 @@ impl Link {
             if of != mine {
                 bail!(
                     "model type mismatch: OpenFOAM's {} has `model {of};` but the DEM's {} has \
-                     `coupling.forces.modelType` \"{mine}\": both sides must use the same \
+                     `coupling.forces.model_type` \"{mine}\": both sides must use the same \
                      formulation (A: the fluid carries -alpha grad p and the particles get the \
                      pressure-gradient force; B: the fluid carries -grad p), else the pressure \
                      gradient is counted twice or not at all",

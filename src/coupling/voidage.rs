@@ -1,11 +1,11 @@
 //! Voidage (fluid volume fraction) from the particles: each particle's volume V_i is shared
 //! among cells with weights w_ij (sum_j w_ij = 1), then per cell
 //!
-//!   Vp_c = sum_i sum_j [c_ij = c] w_ij V_i,   alpha_c = max(1 - Vp_c / V_c, alphaMin),
+//!   Vp_c = sum_i sum_j [c_ij = c] w_ij V_i,   alpha_c = max(1 - Vp_c / V_c, alpha_min),
 //!
-//! and the volume removed by the floor, sum_c max(0, Vp_c - (1 - alphaMin) V_c), is reported.
+//! and the volume removed by the floor, sum_c max(0, Vp_c - (1 - alpha_min) V_c), is reported.
 //!
-//! Models, chosen by name in the case (`{"model": "divided", "alphaMin": 0.1}`):
+//! Models, chosen by name in the case (`{"model": "divided", "alpha_min": 0.1}`):
 //! - [`VoidageModel::Centre`]: the whole particle in the cell of its centre;
 //! - [`VoidageModel::Divided`]: the sphere cut into 29 sub-volumes of equal volume, each
 //!   represented by one point, each point's share to the cell it lies in;
@@ -49,7 +49,7 @@ pub enum VoidageModel {
     #[serde(rename = "centre")]
     Centre {
         /// Floor on alpha.
-        #[serde(rename = "alphaMin", default = "default_alpha_min")]
+        #[serde(default = "default_alpha_min")]
         alpha_min: f64,
     },
     /// `divided`: the sphere split into a centre ball and two shells of equal volume per point
@@ -58,7 +58,7 @@ pub enum VoidageModel {
     #[serde(rename = "divided")]
     Divided {
         /// Floor on alpha.
-        #[serde(rename = "alphaMin", default = "default_alpha_min")]
+        #[serde(default = "default_alpha_min")]
         alpha_min: f64,
     },
     /// `bigParticle`: points of a cubic lattice of spacing d/n inside the sphere, each of equal
@@ -67,10 +67,10 @@ pub enum VoidageModel {
     #[serde(rename = "bigParticle")]
     BigParticle {
         /// Floor on alpha.
-        #[serde(rename = "alphaMin", default = "default_alpha_min")]
+        #[serde(default = "default_alpha_min")]
         alpha_min: f64,
         /// Lattice points per particle diameter, n.
-        #[serde(rename = "pointsPerDiameter", default = "default_points_per_diameter")]
+        #[serde(default = "default_points_per_diameter")]
         points_per_diameter: usize,
     },
 }
@@ -97,12 +97,12 @@ impl VoidageModel {
         }
     }
 
-    /// Checks the values: 0 < alphaMin < 1, 2 <= pointsPerDiameter <= 64.
+    /// Checks the values: 0 < alpha_min < 1, 2 <= points_per_diameter <= 64.
     pub fn validate(&self) -> Result<()> {
         let a = self.alpha_min();
         if !(a > 0.0 && a < 1.0) {
             bail!(
-                "voidage model {}: alphaMin is {a}: expected a value between 0 and 1",
+                "voidage model {}: alpha_min is {a}: expected a value between 0 and 1",
                 self.name()
             );
         }
@@ -112,7 +112,7 @@ impl VoidageModel {
         } = self
         {
             if !(2..=64).contains(n) {
-                bail!("voidage model bigParticle: pointsPerDiameter is {n}: expected 2 to 64");
+                bail!("voidage model bigParticle: points_per_diameter is {n}: expected 2 to 64");
             }
         }
         Ok(())
@@ -132,9 +132,9 @@ pub struct VoidageStats {
     pub outside_particles: usize,
     /// Sample points outside the mesh (their share went to the particle's other points).
     pub outside_points: usize,
-    /// Particle volume above (1 - alphaMin) V_c, summed over the clipped cells.
+    /// Particle volume above (1 - alpha_min) V_c, summed over the clipped cells.
     pub clipped_volume: f64,
-    /// Cells where alpha was raised to alphaMin.
+    /// Cells where alpha was raised to alpha_min.
     pub clipped_cells: usize,
 }
 
@@ -799,7 +799,7 @@ mod tests {
     #[test]
     fn config_by_name() {
         let m: VoidageModel =
-            serde_json::from_str(r#"{"model": "divided", "alphaMin": 0.2}"#).expect("parse");
+            serde_json::from_str(r#"{"model": "divided", "alpha_min": 0.2}"#).expect("parse");
         assert_eq!(m, VoidageModel::Divided { alpha_min: 0.2 });
         let m: VoidageModel = serde_json::from_str(r#"{"model": "bigParticle"}"#).expect("parse");
         assert_eq!(
@@ -817,6 +817,6 @@ mod tests {
         let e = VoidageModel::Centre { alpha_min: 1.5 }
             .validate()
             .unwrap_err();
-        assert!(e.to_string().contains("alphaMin is 1.5"), "{e}");
+        assert!(e.to_string().contains("alpha_min is 1.5"), "{e}");
     }
 }

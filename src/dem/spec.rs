@@ -103,6 +103,12 @@ pub fn external_form<E: serde::de::Error>(
     use serde_json::Value;
     let mut map = match v {
         Value::Object(m) => m,
+        // a model by its name alone (`"rolling": "cdt"`): the object with its defaults
+        Value::String(name) if tag == "model" => {
+            let mut outer = serde_json::Map::new();
+            outer.insert(name, Value::Object(serde_json::Map::new()));
+            return Ok(Value::Object(outer));
+        }
         other => {
             let unexpected = match &other {
                 Value::Null => Unexpected::Unit,

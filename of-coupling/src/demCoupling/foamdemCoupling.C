@@ -420,7 +420,7 @@ void Foam::functionObjects::foamdemCoupling::handshake
         };
         std::fprintf(stderr,
             "\n--> FOAM FATAL ERROR: (foamdemCoupling, OpenFOAM rank %d)\n"
-            "model type mismatch: %s has model %s but the DEM's coupling.forces.modelType "
+            "model type mismatch: %s has model %s but the DEM's coupling.forces.model_type "
             "(DEM/dem.json) is %s; both sides must use the same formulation\n",
             rank_, (time_.globalPath()/"constant"/"couplingProperties").c_str(),
             name(model).c_str(), name(reply[4]).c_str());

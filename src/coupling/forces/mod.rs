@@ -244,10 +244,10 @@ force_models! {
         ViscousStress = "viscousStress", viscous_stress {};
         /// -rho_f V_p g.
         Buoyancy = "buoyancy", buoyancy {};
-        /// Added mass with coefficient `Cvm` (default 0.5).
+        /// Added mass with coefficient `cvm` (default 0.5).
         VirtualMass = "virtualMass", virtual_mass {
             /// Added-mass coefficient.
-            #[serde(rename = "Cvm", default = "sphere_cvm")]
+            #[serde(default = "sphere_cvm")]
             cvm: f64,
         };
         /// Saffman lift, Mei-corrected unless `"correction": "none"`.
@@ -283,7 +283,7 @@ fn default_true() -> bool {
 
 /// The coupling's force configuration as the case writes it.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "camelCase")]
+#[serde(deny_unknown_fields)]
 pub struct ForcesConfig {
     /// Formulation of the fluid equations, "A" or "B".
     pub model_type: ModelType,
@@ -346,23 +346,23 @@ impl ForcesConfig {
             ModelType::A => {
                 ensure!(
                     grad_p.is_some(),
-                    "forces: modelType \"A\" needs {{\"model\": \"pressureGradient\"}}: the fluid \
+                    "forces: model_type \"A\" needs {{\"model\": \"pressureGradient\"}}: the fluid \
                      equation carries -eps grad p, so the particles must receive -V_p grad p"
                 );
                 ensure!(
                     visc.is_some(),
-                    "forces: modelType \"A\" needs {{\"model\": \"viscousStress\"}}: the fluid \
+                    "forces: model_type \"A\" needs {{\"model\": \"viscousStress\"}}: the fluid \
                      equation carries div(eps tau), so the particles must receive V_p div tau"
                 );
                 match (buoy, self.hydrostatic_in_pressure) {
                     (Some(i), true) => bail!(
-                        "forces[{i}] (\"buoyancy\") with modelType \"A\" and \
-                         hydrostaticInPressure true: grad p already holds the hydrostatic part \
+                        "forces[{i}] (\"buoyancy\") with model_type \"A\" and \
+                         hydrostatic_in_pressure true: grad p already holds the hydrostatic part \
                          rho_f g, buoyancy would count it twice (remove it, or set \
-                         hydrostaticInPressure false if p excludes rho_f g.x)"
+                         hydrostatic_in_pressure false if p excludes rho_f g.x)"
                     ),
                     (None, false) => bail!(
-                        "forces: modelType \"A\" with hydrostaticInPressure false needs \
+                        "forces: model_type \"A\" with hydrostatic_in_pressure false needs \
                          {{\"model\": \"buoyancy\"}}: grad p lacks the hydrostatic part rho_f g"
                     ),
                     _ => {}
@@ -372,16 +372,16 @@ impl ForcesConfig {
                 for (idx, name) in [(grad_p, "pressureGradient"), (visc, "viscousStress")] {
                     if let Some(i) = idx {
                         bail!(
-                            "forces[{i}] (\"{name}\") is not allowed with modelType \"B\": the \
+                            "forces[{i}] (\"{name}\") is not allowed with model_type \"B\": the \
                              fluid carries -grad p and div tau in full, the particles' share is \
-                             in the drag divided by eps (use modelType \"A\" to apply it \
+                             in the drag divided by eps (use model_type \"A\" to apply it \
                              directly)"
                         );
                     }
                 }
                 ensure!(
                     buoy.is_some(),
-                    "forces: modelType \"B\" needs {{\"model\": \"buoyancy\"}}: particles never \
+                    "forces: model_type \"B\" needs {{\"model\": \"buoyancy\"}}: particles never \
                      see grad p, so the hydrostatic part must reach them as buoyancy"
                 );
             }
@@ -390,7 +390,7 @@ impl ForcesConfig {
             if let ForceModel::VirtualMass { cvm } = f {
                 ensure!(
                     cvm.is_finite() && *cvm >= 0.0,
-                    "forces[{i}].Cvm = {cvm}: expected a finite added-mass coefficient >= 0 \
+                    "forces[{i}].cvm = {cvm}: expected a finite added-mass coefficient >= 0 \
                      (0.5 for a sphere)"
                 );
             }
@@ -586,7 +586,7 @@ impl ForceSet {
 
     /// Evaluates every configured force on every particle into `out`.
     ///
-    /// `sampler` is used when the case asks for `"fluidVelocity": "interpolated"`; pass
+    /// `sampler` is used when the case asks for `"fluid_velocity": "interpolated"`; pass
     /// `&CellValue` otherwise. Virtual mass reads and updates `out.slip_history` by particle
     /// index: keep the order between calls or carry it with the particles (new particles at
     /// the end start without history).
@@ -604,8 +604,8 @@ impl ForceSet {
             FluidVelocity::Interpolated => {
                 ensure!(
                     !sampler.is_cell_value(),
-                    "fluidVelocity is \"interpolated\" but no interpolation was supplied (got the \
-                     cell value): pass the interpolating FluidSampler, or set fluidVelocity \"cell\""
+                    "fluid_velocity is \"interpolated\" but no interpolation was supplied (got the \
+                     cell value): pass the interpolating FluidSampler, or set fluid_velocity \"cell\""
                 );
                 sample_fluid(fluid, particles, sampler, out)
             }
@@ -689,7 +689,7 @@ impl ForceSet {
         if let Some(c) = fluid.eps.iter().position(|&e| !(e > 0.0 && e <= 1.0)) {
             bail!(
                 "fluid eps[{c}] = {}: expected a fluid volume fraction in (0, 1] (apply the \
-                 voidage floor alphaMin before the forces)",
+                 voidage floor alpha_min before the forces)",
                 fluid.eps[c]
             );
         }
