@@ -117,59 +117,89 @@ fn drive(
     let mut c = Coupling::connect(world, joined, timeouts, paths, spec, forces, &mut sim)?;
     let mut out = Output::new(paths, cfg, spec, &sim, &c)?;
     // every coupling step: the exchange's stages in order, then the DEM over the interval
-    let end =
-        loop {
-            let ex =
-                match c.receive(&mut sim)? {
-                    Next::Exchange(ex) => ex,
-                    Next::Stop => {
-                        // the end state, to continue from (OpenFOAM writes at endTime when it is a
-                        // write time; a resume with another time is refused by the span check)
-                        if out.restart_due.is_some() {
-                            out.restart(&mut sim, true)?;
-                        }
-                        break End::Finished;
-                    }
-                    Next::Interrupted { signal, rank, time } => {
-                        let f = out.restart(&mut sim, true)?;
-                        eprintln!(
-                    "\ncoupled: stopped by {} on OpenFOAM rank {rank} at t = {time:.6e} s: \
-                     OpenFOAM wrote its fields at that time, the DEM its restart {}",
-                    crate::signals::name(signal),
-                    f.map_or("(none: no restart.interval)".into(), |f| f.display().to_string())
-                );
-                        break End::Interrupted(128 + signal);
-                    }
-                };
-            if ex.written {
-                out.restart(&mut sim, false)?;
+    let end = loop {
+        let ex = match c.receive(&mut sim)? {
+            Next::Exchange(ex) => ex,
+            Next::Stop => break finished(&mut out, &mut sim)?,
+            Next::Interrupted { signal, rank, time } => {
+                break interrupted_by_openfoam(&mut out, &mut sim, signal, rank, time)?
             }
-            if let Some(sig) = crate::signals::requested() {
-                // at an exchange: both sides hold the state of this time
-                let f = out.restart(&mut sim, true)?;
-                c.link.send_stop(sig, ex.index)?;
-                eprintln!(
-                "\ncoupled: stopped by {} to the DEM (pid {}) at t = {:.6e} s: the DEM wrote its \
-                 restart {}, OpenFOAM writes its fields at that time",
-                crate::signals::name(sig),
-                std::process::id(),
-                ex.time,
-                f.map_or("(none: no restart.interval)".into(), |f| f.display().to_string())
-            );
-                break End::Interrupted(128 + sig);
-            }
-            c.locate(&mut sim, ex.time);
-            c.voidage(&mut sim)?;
-            c.forces(&mut sim)?;
-            c.average(&mut sim)?;
-            c.send(&mut sim)?;
-            out.output(&mut sim, &c, ex.index)?;
-            let steps = c.advance(&mut sim)?;
-            out.progress(&sim, steps);
         };
+        if ex.written {
+            out.restart(&mut sim, false)?;
+        }
+        if let Some(sig) = crate::signals::requested() {
+            break interrupted_here(&mut out, &mut sim, &mut c, sig, &ex)?;
+        }
+        c.locate(&mut sim, ex.time);
+        c.voidage(&mut sim)?;
+        c.forces(&mut sim)?;
+        c.average(&mut sim)?;
+        c.send(&mut sim)?;
+        out.output(&mut sim, &c, ex.index)?;
+        let steps = c.advance(&mut sim)?;
+        out.progress(&sim, steps);
+    };
     drop(c); // disconnects from OpenFOAM, which has sent its stop or had ours
     out.finish(&mut sim, t_run)?;
     Ok(end)
+}
+
+/// OpenFOAM has reached its end: the end state as a restart to continue from (OpenFOAM writes
+/// at endTime when it is a write time; a resume at another time is refused by the span check).
+fn finished(out: &mut Output, sim: &mut Simulation) -> Result<End> {
+    if out.restart_due.is_some() {
+        out.restart(sim, true)?;
+    }
+    Ok(End::Finished)
+}
+
+/// OpenFOAM was stopped by a signal and has written its fields: the DEM writes its restart.
+fn interrupted_by_openfoam(
+    out: &mut Output,
+    sim: &mut Simulation,
+    signal: i32,
+    rank: usize,
+    time: f64,
+) -> Result<End> {
+    let f = out.restart(sim, true)?;
+    eprintln!(
+        "\ncoupled: stopped by {} on OpenFOAM rank {rank} at t = {time:.6e} s: OpenFOAM wrote \
+         its fields at that time, the DEM its restart {}",
+        crate::signals::name(signal),
+        restart_name(&f)
+    );
+    Ok(End::Interrupted(128 + signal))
+}
+
+/// The DEM was stopped by a signal, at an exchange (both sides hold the state of this time):
+/// its restart, and the stop for OpenFOAM, which then writes its fields.
+fn interrupted_here(
+    out: &mut Output,
+    sim: &mut Simulation,
+    c: &mut Coupling,
+    sig: i32,
+    ex: &Exchange,
+) -> Result<End> {
+    let f = out.restart(sim, true)?;
+    c.link.send_stop(sig, ex.index)?;
+    eprintln!(
+        "\ncoupled: stopped by {} to the DEM (pid {}) at t = {:.6e} s: the DEM wrote its \
+         restart {}, OpenFOAM writes its fields at that time",
+        crate::signals::name(sig),
+        std::process::id(),
+        ex.time,
+        restart_name(&f)
+    );
+    Ok(End::Interrupted(128 + sig))
+}
+
+/// A restart file's name for messages.
+fn restart_name(f: &Option<std::path::PathBuf>) -> String {
+    f.as_ref()
+        .map_or("(none: no restart.interval)".into(), |f| {
+            f.display().to_string()
+        })
 }
 
 /// The configured fluid forces, checked before anything is built.
