@@ -179,6 +179,11 @@ pub fn take_mean_drag(sim: &mut Simulation) -> Option<MeanDrag> {
     })
 }
 
+/// Particles lost through the domain's faces so far, and where ("12 through z-min").
+pub fn lost(sim: &Simulation) -> (u64, String) {
+    (sim.removed, sim.guards.lost_where())
+}
+
 /// Advances the DEM `steps` steps on `few` of its threads (the cores OpenFOAM leaves while it
 /// solves), fluid forces held.
 pub fn advance_on_few(sim: &mut Simulation, steps: u64, few: usize) -> Result<()> {

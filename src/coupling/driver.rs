@@ -794,6 +794,9 @@ impl Output {
     fn progress(&mut self, sim: &Simulation, steps: u64) {
         let n = sim.particles.len();
         self.progress.add(steps, n);
+        // the lost particles on the line as they go (a closed domain stops at the first)
+        let (lost, lost_where) = dem_api::lost(sim);
+        self.progress.set_lost(lost, lost_where);
         self.progress
             .report(sim.step, self.end_step.max(sim.step), sim.time, n, false);
     }
