@@ -354,12 +354,8 @@ fn generated_bad_inputs_fail_cleanly_in_check_and_run() {
                     fail(format!("{cmd}: no exit within {LIMIT:?}"));
                 } else if o.code == Some(101) || o.out.contains("panicked") {
                     fail(format!("{cmd}: panic: {}", o.out));
-                } else if o.code != Some(0)
-                    && !o.out.contains("DEM/dem.json")
-                    && !(cmd == "run" && o.out.contains("no OpenFOAM application in this MPI job"))
-                {
-                    // (a coupled run refused for what only the handshake sees, here without
-                    // OpenFOAM, ends with the launch error instead)
+                } else if o.code != Some(0) && !o.out.contains("DEM/dem.json") {
+                    // (a coupled run launched without OpenFOAM names the input too)
                     fail(format!(
                         "{cmd}: exit {:?} without naming the file: {}",
                         o.code, o.out

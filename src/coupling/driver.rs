@@ -59,8 +59,15 @@ pub fn run_coupled(paths: &CasePaths, cfg: &Config, spec: &CouplingSpec) -> Resu
         std::process::id()
     );
     // the world handshake first: OpenFOAM's shim waits for it inside MPI_Init
-    let joined =
-        link::Link::join(&world, &timeouts).unwrap_or_else(|e| link::abort_job(&world, &e));
+    // (a launch without OpenFOAM names the input that asked for it)
+    let joined = link::Link::join(&world, &timeouts)
+        .with_context(|| {
+            format!(
+                "{}: a coupled case (it has a `coupling` section)",
+                paths.json.display()
+            )
+        })
+        .unwrap_or_else(|e| link::abort_job(&world, &e));
     match drive(&world, joined, timeouts, paths, cfg, spec) {
         Err(e) => link::abort_job(&world, &e),
         Ok(End::Finished) => Ok(()),
