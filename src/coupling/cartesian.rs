@@ -177,7 +177,6 @@ pub fn bin_samples(
     if !near {
         return None;
     }
-    let start = cells.len();
     // 27 bins of offsets (di, dj, dk), bin 13 the centre; first-seen order of the others
     let mut bin_count = [0u32; 27];
     let mut order = [0u8; 27];
@@ -212,6 +211,5 @@ pub fn bin_samples(
             inside += bin_count[b as usize] as usize;
         }
     }
-    debug_assert!(cells[start..].len() <= 27);
     Some(inside)
 }

@@ -20,6 +20,7 @@
 
 use crate::coupling::cartesian::{bin_samples, CartesianGrid};
 use crate::coupling::locate::{FacePlane, Locator};
+use crate::coupling::mesh::FluidMesh;
 pub use crate::coupling::weights::CellWeights;
 pub use crate::formulas::sphere_volume;
 use anyhow::{bail, Result};
@@ -200,9 +201,10 @@ pub struct Voidage {
     cells: Vec<u32>,
     weights: Vec<f64>,
     chunks: Vec<ChunkBuf>,
-    /// The Cartesian grid of the locator's mesh (detected at the first `compute`, keyed by the
-    /// mesh's address), for the cheaper binning of sample points; None: not a grid.
-    grid: Option<(usize, Option<Arc<CartesianGrid>>)>,
+    /// The Cartesian grid of the locator's mesh (detected at the first `compute` on that mesh,
+    /// which is held so the key cannot be reused), for the cheaper binning of sample points;
+    /// None inside: not a grid.
+    grid: Option<(Arc<FluidMesh>, Option<CartesianGrid>)>,
     /// Whether to use the grid when there is one (the general path otherwise).
     use_grid: bool,
 }
@@ -320,13 +322,12 @@ impl Voidage {
         if self.chunks.len() < n_chunks {
             self.chunks.resize_with(n_chunks, ChunkBuf::default);
         }
-        let key = Arc::as_ptr(locator.mesh_arc()) as usize;
-        if self.grid.as_ref().map(|g| g.0) != Some(key) {
-            let g = CartesianGrid::detect(mesh).map(Arc::new);
-            self.grid = Some((key, g));
+        let same_mesh = |g: &(Arc<FluidMesh>, _)| Arc::ptr_eq(&g.0, locator.mesh_arc());
+        if !self.grid.as_ref().is_some_and(same_mesh) {
+            self.grid = Some((locator.mesh_arc().clone(), CartesianGrid::detect(mesh)));
         }
         let grid = match &self.grid {
-            Some((_, Some(g))) if self.use_grid => Some(g.as_ref()),
+            Some((_, Some(g))) if self.use_grid => Some(g),
             _ => None,
         };
         let (samples, soa, reach) = (&self.samples, &self.soa, self.reach);
@@ -606,6 +607,18 @@ fn sample_weights(
         }
     }
     buf.planes = planes;
+    counts_to_weights(buf, start, centre_cell, inside, ns)
+}
+
+/// Turns a particle's point counts (entries from `start`) into weights, `inside` points in
+/// all; returns the points outside the mesh.
+fn counts_to_weights(
+    buf: &mut ChunkBuf,
+    start: usize,
+    centre_cell: u32,
+    inside: usize,
+    ns: usize,
+) -> usize {
     if inside == 0 {
         // no point inside although the centre is (a point on the boundary): all to the centre cell
         buf.cells.push(centre_cell);
@@ -651,21 +664,7 @@ fn grid_weights(
             buf.weights.push(1.0);
             0
         }
-        // no point inside although the centre is (on the boundary): all to the centre cell
-        Some(0) => {
-            buf.cells.truncate(start);
-            buf.weights.truncate(start);
-            buf.cells.push(centre_cell);
-            buf.weights.push(1.0);
-            ns
-        }
-        Some(inside) => {
-            let inv = 1.0 / inside as f64;
-            for w in &mut buf.weights[start..] {
-                *w *= inv;
-            }
-            ns - inside
-        }
+        Some(inside) => counts_to_weights(buf, start, centre_cell, inside, ns),
     }
 }
 
