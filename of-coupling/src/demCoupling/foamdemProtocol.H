@@ -1,4 +1,4 @@
-// The wire format of the OpenFOAM <-> DEM link, mirrored in src/coupling/link.rs.
+// The wire format of the OpenFOAM <-> DEM link, mirrored in src/coupling/link/.
 // Described in of-coupling/PROTOCOL.md; change all three together and bump the version.
 #ifndef foamdemProtocol_H
 #define foamdemProtocol_H
