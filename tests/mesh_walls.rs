@@ -1338,3 +1338,128 @@ fn tilted_plate_fills_a_slab_of_cells() {
     assert!(touching > 1000);
     assert!(grid.entries() < 15_000, "{} entries", grid.entries());
 }
+
+/// The closed box [0,1]^3 with each face cut into n x n squares of two triangles.
+fn fine_box(n: usize) -> TriMesh {
+    let mut tris = Vec::new();
+    let h = 1.0 / n as f64;
+    for axis in 0..3 {
+        for side in [0.0, 1.0] {
+            for i in 0..n {
+                for j in 0..n {
+                    let p = |a: f64, b: f64| {
+                        let mut q = [0.0; 3];
+                        q[axis] = side;
+                        q[(axis + 1) % 3] = a;
+                        q[(axis + 2) % 3] = b;
+                        V3::new(q[0], q[1], q[2])
+                    };
+                    let (a0, b0) = (i as f64 * h, j as f64 * h);
+                    let (a, b, c, d) = (p(a0, b0), p(a0 + h, b0), p(a0 + h, b0 + h), p(a0, b0 + h));
+                    if side == 0.0 {
+                        tris.push([a, c, b]);
+                        tris.push([a, d, c]);
+                    } else {
+                        tris.push([a, b, c]);
+                        tris.push([a, c, d]);
+                    }
+                }
+            }
+        }
+    }
+    mesh_of(tris)
+}
+
+/// A closed drum of `k` facets around z (radius 1, z in [0, 1]), facets cut into 4 triangles
+/// along z: one smooth patch that is not a plane.
+fn faceted_drum(k: usize) -> TriMesh {
+    let mut tris = Vec::new();
+    let at = |i: usize, z: f64| {
+        let a = 2.0 * std::f64::consts::PI * i as f64 / k as f64;
+        V3::new(a.cos(), a.sin(), z)
+    };
+    for i in 0..k {
+        for s in 0..2 {
+            let (z0, z1) = (0.5 * s as f64, 0.5 * (s + 1) as f64);
+            tris.push([at(i, z0), at(i + 1, z0), at(i + 1, z1)]);
+            tris.push([at(i, z0), at(i + 1, z1), at(i, z1)]);
+        }
+    }
+    mesh_of(tris)
+}
+
+/// The one-test-per-plane rejection of `mesh_contacts` (TriMesh::planes) drops only what each
+/// triangle's own test drops: on a finely tessellated box (6 planes), a randomly tessellated
+/// plate with mixed windings (1 plane) and a faceted drum (not a plane), 20,000 spheres each
+/// (centres near the surface, many at a distance within 1e-9 r of touching) give the same
+/// contacts, bit for bit, as the same mesh with a plane per triangle (the code before the
+/// grouping).
+#[test]
+fn plane_groups_reject_exactly_what_triangles_reject() {
+    let cases = [
+        (fine_box(16), Some(6)),
+        (random_plane(30, 1.0, 3), Some(1)),
+        (faceted_drum(24), None),
+    ];
+    for (ci, (mesh, planes)) in cases.iter().enumerate() {
+        if let Some(p) = planes {
+            assert_eq!(mesh.planes.len(), *p, "mesh {ci}: planes");
+        }
+        let mut single = mesh.clone();
+        let nt = mesh.triangles.len();
+        single.plane = (0..nt as u32).collect();
+        single.planes = (0..nt)
+            .map(|t| {
+                let n = mesh.normals[t];
+                (n, n.dot(&mesh.corners(t as u32)[0]))
+            })
+            .collect();
+        let mut rng = Rng::new(11 + ci as u64);
+        let (mut touching, mut near_miss) = (0, 0);
+        for q in 0..20000 {
+            let r = rng.range(0.01, 0.08);
+            // a point of the surface, pushed off it along the triangle's normal by about r
+            let t = (rng.next_u64() % nt as u64) as u32;
+            let c = mesh.corners(t);
+            let (u, v) = (rng.uniform(), rng.uniform());
+            let (u, v) = if u + v > 1.0 {
+                (1.0 - u, 1.0 - v)
+            } else {
+                (u, v)
+            };
+            let on = c[0] + (c[1] - c[0]) * u + (c[2] - c[0]) * v;
+            let off = if q % 2 == 0 {
+                r * (1.0 + rng.range(-1e-9, 1e-9)) // at the edge of touching
+            } else {
+                r * rng.range(0.2, 1.5)
+            };
+            let side = if rng.uniform() < 0.5 { 1.0 } else { -1.0 };
+            let x = on + mesh.normals[t as usize] * (side * off);
+            let a = contacts(mesh, &x, r);
+            let b = contacts(&single, &x, r);
+            assert_eq!(a.len(), b.len(), "mesh {ci}, sphere {q}: contact count");
+            for (ka, kb) in a.iter().zip(&b) {
+                assert!(
+                    ka.element == kb.element
+                        && ka.feature == kb.feature
+                        && ka.point == kb.point
+                        && ka.n == kb.n
+                        && ka.overlap.to_bits() == kb.overlap.to_bits(),
+                    "mesh {ci}, sphere {q}: {ka:?} against {kb:?}"
+                );
+            }
+            if a.is_empty() && off < r * 1.001 {
+                near_miss += 1;
+            }
+            touching += (!a.is_empty()) as usize;
+        }
+        assert!(
+            touching > 5000 && near_miss > 1000,
+            "mesh {ci}: {touching} touching, {near_miss} near misses"
+        );
+        println!(
+            "figure: mesh_walls/plane_groups_mesh{ci} = {} planes for {} triangles, 20000 spheres ({touching} touching, {near_miss} untouched within 1e-3 r of touching): contacts bit-identical to a plane per triangle; reference identical; tolerance 0; pass",
+            mesh.planes.len(), nt
+        );
+    }
+}

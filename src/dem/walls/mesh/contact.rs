@@ -189,8 +189,22 @@ pub fn mesh_contacts(
     out.clear();
     let cands = &mut scratch.cands;
     cands.clear();
+    // the triangles of a plane that the sphere does not reach are rejected by one test of
+    // that plane (a flat face's candidates share it), with a margin that keeps every
+    // rejection one the triangle's own test would make
+    let reach = r + mesh.plane_margin(x);
+    let (mut last_plane, mut last_far) = (u32::MAX, false);
     // 1. overlap; 2. one candidate per feature (duplicates stay listed, dead, for step 3)
     for &t in candidates {
+        let p = mesh.plane[t as usize];
+        if p != last_plane {
+            let (n, d) = mesh.planes[p as usize];
+            last_plane = p;
+            last_far = (n.dot(x) - d).abs() >= reach;
+        }
+        if last_far {
+            continue;
+        }
         if let Some((dist, contact)) = triangle_contact(mesh, t, x, r) {
             let dup = !matches!(contact.feature, Feature::Face(_))
                 && cands

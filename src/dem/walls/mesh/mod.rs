@@ -83,6 +83,15 @@ pub struct TriMesh {
     /// Bounding sphere of each triangle: centroid and largest centroid-corner distance [m]
     /// (a cheap exact rejection before the closest point).
     pub bsphere: Vec<(V3, f64)>,
+    /// Plane of each triangle: the triangles of a smooth patch that lie in one plane share one
+    /// (a flat face however finely tessellated is one plane), others have their own.
+    pub plane: Vec<u32>,
+    /// Unit normal n and offset d (n . p = d on the plane) of each plane.
+    pub planes: Vec<(V3, f64)>,
+    /// Centre and diagonal of the vertices' bounds when the planes were grouped (the
+    /// rejection margin of [`Self::plane_margin`] grows with the distance from them).
+    pub plane_centre: V3,
+    pub plane_size: f64,
     /// Region index of each triangle.
     pub region: Vec<u16>,
     /// Region names, indexed by `region`.
@@ -247,6 +256,10 @@ impl TriMesh {
             normals: Vec::new(),
             areas: Vec::new(),
             bsphere: Vec::new(),
+            plane: Vec::new(),
+            planes: Vec::new(),
+            plane_centre: V3::zeros(),
+            plane_size: 0.0,
             edges: Vec::new(),
             edge_kind: Vec::new(),
             edge_tri_start: Vec::new(),
@@ -313,6 +326,7 @@ impl TriMesh {
             .collect();
         (m.vert_tri_start, m.vert_tris) = csr(m.vertices.len(), &vpairs);
         m.classify_edges();
+        m.update_planes();
         m
     }
 
@@ -341,6 +355,63 @@ impl TriMesh {
                 (m, r * (1.0 + 1e-12))
             })
             .collect();
+        if self.patch.len() == self.triangles.len() {
+            self.update_planes();
+        }
+    }
+
+    /// Groups the triangles of each smooth patch that lie in the plane of the patch's first
+    /// triangle (normals within 1e-11 up to sign, corners within 1e-11 of the mesh's size): one plane
+    /// test then rejects a whole flat face's candidates for a sphere that does not reach it
+    /// ([`contact::mesh_contacts`]), which is what makes a finely tessellated wall cost about
+    /// what a plane costs. A triangle off its patch's plane (a curved patch) gets a plane of
+    /// its own.
+    pub fn update_planes(&mut self) {
+        let (lo, hi) = bounds(self.vertices.iter());
+        let size = (hi - lo).norm().max(f64::MIN_POSITIVE);
+        let (tol_n, tol_d) = (1e-11, 1e-11 * size);
+        let nt = self.triangles.len();
+        self.plane = vec![NONE; nt];
+        self.planes.clear();
+        let mut patch_plane: Vec<u32> = vec![NONE; self.n_patches as usize];
+        for t in 0..nt {
+            let n = self.normals[t];
+            let c = self.corners(t as u32);
+            let p = self.patch.get(t).copied().unwrap_or(NONE);
+            let shared = (p != NONE)
+                .then(|| patch_plane[p as usize])
+                .filter(|&q| q != NONE)
+                .filter(|&q| {
+                    let (nq, dq) = self.planes[q as usize];
+                    // either winding: a flipped triangle (a bad STL) lies in the same plane
+                    ((n - nq).amax() <= tol_n || (n + nq).amax() <= tol_n)
+                        && c.iter().all(|x| (nq.dot(x) - dq).abs() <= tol_d)
+                });
+            self.plane[t] = match shared {
+                Some(q) => q,
+                None => {
+                    let q = self.planes.len() as u32;
+                    self.planes.push((n, n.dot(&c[0])));
+                    if p != NONE && patch_plane[p as usize] == NONE {
+                        patch_plane[p as usize] = q;
+                    }
+                    q
+                }
+            };
+        }
+        self.plane_centre = (lo + hi) * 0.5;
+        self.plane_size = size;
+    }
+
+    /// The margin a plane rejection keeps for a sphere centre x: a bound on how much a
+    /// triangle's own plane distance h_t = n_t . (x - c_t) can differ from its shared plane's
+    /// h_p = n_p . x - d_p. h_t - h_p = (n_t - n_p) . (x - c_t) + (d_p - n_p . c_t), at most
+    /// sqrt(3) 1e-11 (|x - centre| + size) + 1e-11 size, plus rounding of both (a few ulps of
+    /// the coordinates); bounded here with a factor 2 to spare.
+    #[inline]
+    pub fn plane_margin(&self, x: &V3) -> f64 {
+        4e-11 * ((x - self.plane_centre).norm() + 2.0 * self.plane_size)
+            + 1e-14 * (x.norm() + self.plane_centre.norm())
     }
 
     /// Edge kinds, neighbours across manifold edges, orientation count and smooth patches.
