@@ -372,3 +372,151 @@ fn a_stream_resumed_from_a_restart_file_continues_as_the_uninterrupted_run() {
         );
     }
 }
+
+/// A stream through a named STL face set: an L-shaped inlet (a 40 x 40 mm square at z = 0.25 m
+/// less its 20 x 20 mm quarter at +x +y, six triangles) in the ASCII solid `inlet` of a file
+/// that also holds a solid `lid` (another plane, ignored), placed by a translation. The mass
+/// rate over the window is within 1 %, every particle enters through the L (its first
+/// position, moved back along its velocity to the face, lies on the L at least its radius from
+/// the L's rim: none in the missing quarter), no two overlap; a solid that is not in the file,
+/// a face that is not planar and an input without a case folder are refused, naming the field.
+#[test]
+fn a_stream_enters_through_a_named_stl_face_set() {
+    use foamdem::dem::walls::V3;
+    use foamdem::io::stl::write_ascii;
+    let dir = std::env::temp_dir().join(format!("foamdem_stream_stl_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("DEM")).unwrap();
+    std::fs::create_dir_all(dir.join("constant/triSurface")).unwrap();
+    // the L in z = 0 (translated to z = 0.25 by the input): squares [-20,0]x[-20,0],
+    // [0,20]x[-20,0], [-20,0]x[0,20] mm, each two triangles
+    let sq = |x0: f64, y0: f64, z: f64| {
+        let (a, b, c, d) = (
+            V3::new(x0, y0, z),
+            V3::new(x0 + 0.02, y0, z),
+            V3::new(x0 + 0.02, y0 + 0.02, z),
+            V3::new(x0, y0 + 0.02, z),
+        );
+        vec![[a, b, c], [a, c, d]]
+    };
+    let mut l = sq(-0.02, -0.02, 0.0);
+    l.extend(sq(0.0, -0.02, 0.0));
+    l.extend(sq(-0.02, 0.0, 0.0));
+    let path = dir.join("constant/triSurface/faces.stl");
+    write_ascii(&path, "inlet", &l).unwrap();
+    let lid = dir.join("constant/triSurface/lid.stl");
+    write_ascii(&lid, "lid", &sq(-0.01, -0.01, 0.1)).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap() + &std::fs::read_to_string(&lid).unwrap();
+    std::fs::write(&path, text).unwrap();
+    // a bent face for the planarity check
+    let mut bent = sq(-0.02, -0.02, 0.0);
+    bent.extend(sq(0.0, -0.02, 0.004));
+    write_ascii(&dir.join("constant/triSurface/bent.stl"), "bent", &bent).unwrap();
+
+    let rate = 0.05;
+    let input = |face: &str| {
+        case(
+            r#"{ "material": "p", "distribution": { "type": "uniform", "min": 0.0008, "max": 0.0012 } }"#,
+            &format!(
+                r#""dt": 1e-5, "end_time": 0.1, "contact": {{ "model": "hertzMindlin" }},
+               "insertion": [ {{ "type": "stream", "template": "t", "kg_per_second": 0.05, "start": 0.0, "end": 0.1,
+                   "velocity": [0, 0, -1], "speed_spread": 0.1, "cone_angle": 3, "face": {face} }} ]"#
+            ),
+        )
+    };
+    let good = r#"{ "type": "stl", "file": "constant/triSurface/faces.stl", "solid": "inlet", "translate": [0, 0, 0.25] }"#;
+    let dem = dir.join("DEM/dem.json");
+    std::fs::write(&dem, input(good)).unwrap();
+    let cfg = Config::load(&dem).expect("the STL face case loads");
+    let mut sim = Simulation::from_config(&cfg).expect("builds");
+    let mut first: std::collections::HashMap<u64, (V3, V3, f64)> = Default::default();
+    while sim.time < 0.1 - 1e-9 {
+        sim.advance(1).unwrap();
+        let p = &sim.particles;
+        for i in 0..p.len() {
+            first
+                .entry(p.id[i])
+                .or_insert((p.x[i], p.v[i], p.radius[i]));
+        }
+    }
+    let ins = &sim.inserters[0];
+    assert_eq!(
+        ins.missed, 0,
+        "a dilute stream finds room for every particle"
+    );
+    let a = figure(
+        "stlFaceMassOverWindow",
+        ins.inserted_mass,
+        rate * 0.1,
+        "kg_per_second x window",
+        0.01,
+        "kg",
+    );
+    // back to the face along the velocity at insertion (one step of gravity: 1e-10 m)
+    let mut worst: f64 = f64::INFINITY;
+    for (x, v, r) in first.values() {
+        let s = (x[2] - 0.25) / v[2];
+        let q = x - v * s;
+        let (qx, qy) = (q[0], q[1]);
+        // inside the L, and its distance from the L's six outer edges
+        let inside =
+            (-0.02..=0.02).contains(&qx) && (-0.02..=0.02).contains(&qy) && !(qx > 0.0 && qy > 0.0);
+        let rim = [
+            [(-0.02, -0.02), (0.02, -0.02)],
+            [(0.02, -0.02), (0.02, 0.0)],
+            [(0.02, 0.0), (0.0, 0.0)],
+            [(0.0, 0.0), (0.0, 0.02)],
+            [(0.0, 0.02), (-0.02, 0.02)],
+            [(-0.02, 0.02), (-0.02, -0.02)],
+        ];
+        let d = rim
+            .iter()
+            .map(|[(ax, ay), (bx, by)]| {
+                let (ex, ey) = (bx - ax, by - ay);
+                let t = (((qx - ax) * ex + (qy - ay) * ey) / (ex * ex + ey * ey)).clamp(0.0, 1.0);
+                ((qx - ax - t * ex).powi(2) + (qy - ay - t * ey).powi(2)).sqrt()
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert!(inside, "a particle entered at ({qx:e}, {qy:e}), off the L");
+        worst = worst.min(d - r);
+    }
+    eprintln!(
+        "figure: stream/stlFaceRimClearance = {worst:e} m (least distance from the L's rim less the radius, {} particles); reference >= 0 (sampled on the face shrunk by r); tolerance 1e-12 m; {}",
+        first.len(),
+        if worst >= -1e-12 { "pass" } else { "MISS" }
+    );
+    let (ov, _) = deepest(&sim, 1.0);
+    assert!(ov <= 0.0, "no overlaps at insertion: deepest {ov:e}");
+    assert!(a && worst >= -1e-12 && first.len() > 400);
+
+    // refusals
+    let err = |face: &str| {
+        std::fs::write(&dem, input(face)).unwrap();
+        format!("{:#}", Config::load(&dem).unwrap_err())
+    };
+    let e = err(r#"{ "type": "stl", "file": "constant/triSurface/faces.stl", "solid": "outlet" }"#);
+    assert!(
+        e.contains("insertion[0].face.solid")
+            && e.contains("\"outlet\"")
+            && e.contains("\"inlet\""),
+        "{e}"
+    );
+    let e = err(
+        r#"{ "type": "stl", "file": "constant/triSurface/bent.stl", "translate": [0, 0, 0.25] }"#,
+    );
+    assert!(
+        e.contains("insertion[0].face") && e.contains("coplanar"),
+        "{e}"
+    );
+    let e = err(r#"{ "type": "stl", "file": "constant/triSurface/none.stl" }"#);
+    assert!(
+        e.contains("insertion[0].face.file") && e.contains("none.stl"),
+        "{e}"
+    );
+    let e = format!("{:#}", Config::parse(&input(good), "test").unwrap_err());
+    assert!(
+        e.contains("insertion[0].face.file") && e.contains("case folder"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -60,9 +60,34 @@ fn at<'a>(v: &'a mut Value, path: &[Step]) -> &'a mut Value {
     cur
 }
 
+/// The case folder examples are read in: it holds the STL file the docs' STL faces name,
+/// `constant/triSurface/inlet.stl` (solid `inlet`: a 16 x 10 mm rectangle about the origin in
+/// z = 0, two triangles).
+fn case_dir() -> &'static std::path::Path {
+    static DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| {
+        let d = std::env::temp_dir().join(format!("foamdem_input_keys_{}", std::process::id()));
+        std::fs::create_dir_all(d.join("constant/triSurface")).unwrap();
+        let v = |x: f64, y: f64| nalgebra::Vector3::new(x, y, 0.0);
+        let (a, b, c, e) = (
+            v(-0.008, -0.005),
+            v(0.008, -0.005),
+            v(0.008, 0.005),
+            v(-0.008, 0.005),
+        );
+        foamdem::io::stl::write_ascii(
+            &d.join("constant/triSurface/inlet.stl"),
+            "inlet",
+            &[[a, b, c], [a, c, e]],
+        )
+        .unwrap();
+        d
+    })
+}
+
 /// The error of parsing `v` as a case, if any.
 fn parse_error(v: &Value) -> Option<String> {
-    Config::parse(&v.to_string(), "probe")
+    Config::parse_in(&v.to_string(), "probe", Some(case_dir()))
         .err()
         .map(|e| format!("{e:#}"))
 }

@@ -387,13 +387,21 @@ impl Config {
     pub fn load(path: &Path) -> Result<Config> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("{}: cannot read the DEM input", path.display()))?;
-        let mut cfg = Self::parse(&text, &path.display().to_string())?;
-        cfg.case_dir = CasePaths::resolve(path)?.case_dir;
+        let case_dir = CasePaths::resolve(path)?.case_dir;
+        let mut cfg = Self::parse_in(&text, &path.display().to_string(), Some(&case_dir))?;
+        cfg.case_dir = case_dir;
         Ok(cfg)
     }
 
-    /// Parses and validates; `origin` names the file in error messages.
+    /// Parses and validates; `origin` names the file in error messages. Files the input names
+    /// (an STL face) need the case folder: [`Config::parse_in`].
     pub fn parse(text: &str, origin: &str) -> Result<Config> {
+        Self::parse_in(text, origin, None)
+    }
+
+    /// Parses, reads the files the input names relative to `case_dir` (STL faces of streams
+    /// and openings; mesh walls are read when the walls are built), and validates.
+    pub fn parse_in(text: &str, origin: &str, case_dir: Option<&Path>) -> Result<Config> {
         // a UTF-8 byte-order mark (some Windows editors write one) is not JSON, but harmless
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let de = &mut serde_json::Deserializer::from_str(text);
@@ -418,8 +426,38 @@ impl Config {
                 e.column()
             )
         })?;
+        let mut cfg = cfg;
+        cfg.resolve_files(case_dir)
+            .map_err(|e| anyhow!("{origin}: {e}"))?;
         cfg.validate().map_err(|e| anyhow!("{origin}: {e}"))?;
         Ok(cfg)
+    }
+
+    /// Reads the STL faces of streams and openings (relative to `case_dir`).
+    fn resolve_files(&mut self, case_dir: Option<&Path>) -> Result<()> {
+        let faces = self
+            .insertion
+            .iter_mut()
+            .enumerate()
+            .filter_map(|(i, ins)| match ins {
+                Insertion::Stream(s) => Some((format!("insertion[{i}].face"), &mut s.face)),
+                _ => None,
+            })
+            .chain(
+                self.openings
+                    .iter_mut()
+                    .enumerate()
+                    .map(|(i, o)| (format!("openings[{i}].face"), &mut o.face)),
+            );
+        for (path, face) in faces {
+            if let crate::dem::insertion::Face::Stl { file, .. } = face {
+                let Some(dir) = case_dir else {
+                    bail!("at `{path}.file`: \"{file}\": an STL face is read relative to the case folder, and this input has none (read it from a file)");
+                };
+                face.resolve(dir, &path)?;
+            }
+        }
+        Ok(())
     }
 
     /// Physical checks serde cannot do. Errors read `at `path`: value ...: expected ...`.

@@ -99,12 +99,7 @@ impl Opening {
             return false;
         }
         let q = x0 + (x1 - x0) * (s0 / (s0 - s1)) - g.centre;
-        let (a, b) = (q.dot(&g.u), q.dot(&g.v));
-        if g.disc {
-            a * a + b * b <= g.half[0] * g.half[0]
-        } else {
-            a.abs() <= g.half[0] && b.abs() <= g.half[1]
-        }
+        g.contains(q.dot(&g.u), q.dot(&g.v))
     }
 }
 
@@ -147,7 +142,9 @@ impl Openings {
             .iter()
             .map(|o| {
                 let g = &o.geom;
-                let shape = if g.disc {
+                let shape = if let Some(p) = &g.poly {
+                    format!("STL face of {} triangles", p.tris.len())
+                } else if g.disc {
                     format!("disc of radius {:.4e} m", g.half[0])
                 } else {
                     format!(

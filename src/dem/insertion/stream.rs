@@ -1,6 +1,7 @@
 //! Stream insertion (`{"type": "stream"}`, what LIGGGHTS users know as insert/stream):
-//! particles enter through a planar face, a rectangle or a disc, at a mass or number rate over
-//! a time window, with a given velocity and an optional spread.
+//! particles enter through a planar face, a rectangle, a disc or a named set of coplanar STL
+//! triangles, at a mass or number rate over a time window, with a given velocity and an
+//! optional spread.
 //!
 //! Scheme. The window [t0, t1] is cut into insertion intervals of length T (`interval`, by
 //! default the time the stream takes to travel one largest diameter across the face,
@@ -25,8 +26,8 @@
 //! ```
 //!
 //! and the position  x = q - v_p tau,  q uniform on the face shrunk by r (a rectangle's edges
-//! moved in by r, a disc's radius less r: no particle reaches past the face's rim, e.g. into a
-//! chute's side walls), tau uniform in [0, T]: the particle is behind the face along its
+//! moved in by r, a disc's radius less r, an STL face's points within r of its outer edges
+//! redrawn: no particle reaches past the face's rim, e.g. into a chute's side walls), tau uniform in [0, T]: the particle is behind the face along its
 //! velocity, where it would have been had it crossed the face tau after t_k (upstream slab of
 //! thickness |v_p . n| T). Moving at its velocity, each interval's particles cross the face
 //! during that interval, so the stream arrives continuously (gravity acts from insertion on).
@@ -70,6 +71,90 @@ pub enum Face {
         normal: Vec3,
         radius: f64,
     },
+    /// Coplanar triangles of an STL file relative to the case folder: the whole file, or the
+    /// ASCII `solid` of that name; placed as a mesh wall is (`scale`, then `rotate`, then
+    /// `translate`). The face need not be convex or connected (an L-shaped chute inlet).
+    Stl {
+        file: String,
+        #[serde(default)]
+        solid: Option<String>,
+        #[serde(default = "one")]
+        scale: f64,
+        #[serde(default)]
+        rotate: Option<crate::dem::walls::mesh_wall::RotateSpec>,
+        #[serde(default)]
+        translate: Option<Vec3>,
+        /// The placed triangles, read by [`Face::resolve`] when the case is loaded.
+        #[serde(skip)]
+        triangles: Vec<[V3; 3]>,
+    },
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl Face {
+    /// Reads an STL face's triangles (file relative to `case_dir`, the named solid, placed);
+    /// other faces need nothing. Errors name the field at `path`, the file and the solid.
+    pub fn resolve(&mut self, case_dir: &std::path::Path, path: &str) -> Result<()> {
+        let Face::Stl {
+            file,
+            solid,
+            scale,
+            rotate,
+            translate,
+            triangles,
+        } = self
+        else {
+            return Ok(());
+        };
+        let full = case_dir.join(&*file);
+        let mut soup = crate::io::stl::read_soup(&full)
+            .map_err(|e| anyhow::anyhow!("at `{path}.file`: {e:#}"))?;
+        let r = rotate.unwrap_or(crate::dem::walls::mesh_wall::RotateSpec {
+            axis: [0.0, 0.0, 1.0],
+            angle: 0.0,
+        });
+        crate::io::stl::Placement {
+            scale: *scale,
+            axis: r.axis,
+            angle_deg: r.angle,
+            translation: translate.unwrap_or([0.0; 3]),
+        }
+        .apply(&mut soup)
+        .map_err(|e| anyhow::anyhow!("at `{path}`: {}: placement: {e}", full.display()))?;
+        let picked: Vec<[V3; 3]> = match solid {
+            None => soup.triangles.clone(),
+            Some(name) => {
+                let Some(k) = soup.region_names.iter().position(|n| n == name) else {
+                    bail!(
+                        "at `{path}.solid`: \"{name}\": {} has no solid of that name (it has: {})",
+                        full.display(),
+                        soup.region_names
+                            .iter()
+                            .map(|n| format!("\"{n}\""))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    );
+                };
+                soup.triangles
+                    .iter()
+                    .zip(&soup.region)
+                    .filter(|(_, &g)| g as usize == k)
+                    .map(|(t, _)| *t)
+                    .collect()
+            }
+        };
+        if picked.is_empty() {
+            bail!(
+                "at `{path}`: {}: no triangles to make a face of",
+                full.display()
+            );
+        }
+        *triangles = picked;
+        Ok(())
+    }
 }
 
 crate::internally_tagged!(Face, "type");
@@ -102,15 +187,179 @@ pub struct StreamSpec {
 }
 
 /// A face as a centre, its unit normal and in-plane axes, and its shape.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct FaceGeom {
     pub centre: V3,
     pub n: V3,
     pub u: V3,
     pub v: V3,
-    /// Half sizes along u and v (a rectangle), or the radius (a disc: `disc` true).
+    /// Half sizes along u and v (a rectangle), or the radius (a disc: `disc` true); an STL
+    /// face's extent about its centre.
     pub half: [f64; 2],
     pub disc: bool,
+    /// An STL face's triangles in (u, v) about the centre.
+    pub poly: Option<Poly>,
+}
+
+/// Coplanar triangles in face coordinates (u, v): the triangles, their cumulative areas for
+/// sampling, and the outer edges (edges of one triangle only) for the distance to the rim.
+#[derive(Debug, Clone)]
+pub struct Poly {
+    pub tris: Vec<[[f64; 2]; 3]>,
+    pub cdf: Vec<f64>,
+    pub rim: Vec<[[f64; 2]; 2]>,
+}
+
+impl Poly {
+    fn area(&self) -> f64 {
+        *self.cdf.last().unwrap_or(&0.0)
+    }
+
+    /// Whether (a, b) lies on one of the triangles (edges included).
+    fn contains(&self, a: f64, b: f64) -> bool {
+        self.tris.iter().any(|t| {
+            let s =
+                |p: [f64; 2], q: [f64; 2]| (q[0] - p[0]) * (b - p[1]) - (q[1] - p[1]) * (a - p[0]);
+            let (d0, d1, d2) = (s(t[0], t[1]), s(t[1], t[2]), s(t[2], t[0]));
+            (d0 >= 0.0 && d1 >= 0.0 && d2 >= 0.0) || (d0 <= 0.0 && d1 <= 0.0 && d2 <= 0.0)
+        })
+    }
+
+    /// Distance from (a, b) to the nearest outer edge.
+    fn rim_distance(&self, a: f64, b: f64) -> f64 {
+        self.rim
+            .iter()
+            .map(|[p, q]| {
+                let (ex, ey) = (q[0] - p[0], q[1] - p[1]);
+                let l2 = ex * ex + ey * ey;
+                let t = if l2 > 0.0 {
+                    (((a - p[0]) * ex + (b - p[1]) * ey) / l2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let (dx, dy) = (a - p[0] - t * ex, b - p[1] - t * ey);
+                (dx * dx + dy * dy).sqrt()
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The largest rim distance over each triangle's centroid and incentre (a lower bound of
+    /// the face's inscribed radius: whether a sphere fits is judged on the safe side).
+    fn room(&self) -> f64 {
+        self.tris
+            .iter()
+            .flat_map(|t| {
+                let l = |i: usize, j: usize| {
+                    ((t[i][0] - t[j][0]).powi(2) + (t[i][1] - t[j][1]).powi(2)).sqrt()
+                };
+                let (la, lb, lc) = (l(1, 2), l(2, 0), l(0, 1));
+                let w = (la + lb + lc).max(f64::MIN_POSITIVE);
+                let inc = [
+                    (la * t[0][0] + lb * t[1][0] + lc * t[2][0]) / w,
+                    (la * t[0][1] + lb * t[1][1] + lc * t[2][1]) / w,
+                ];
+                let cen = [
+                    (t[0][0] + t[1][0] + t[2][0]) / 3.0,
+                    (t[0][1] + t[1][1] + t[2][1]) / 3.0,
+                ];
+                [inc, cen]
+            })
+            .map(|p| self.rim_distance(p[0], p[1]))
+            .fold(0.0, f64::max)
+    }
+}
+
+/// The geometry of an STL face: common plane (within 1e-6 of its size), centre of area,
+/// triangles in (u, v), outer edges.
+fn stl_geom(tris: &[[V3; 3]], path: &str) -> Result<FaceGeom> {
+    if tris.is_empty() {
+        bail!("at `{path}`: the STL face's triangles were not read (the case folder is needed)");
+    }
+    // the area-weighted normal, each triangle's turned to the first one's side
+    let cross = |t: &[V3; 3]| (t[1] - t[0]).cross(&(t[2] - t[0]));
+    let first = cross(&tris[0]);
+    let mut nsum = V3::zeros();
+    let (mut area, mut centre) = (0.0, V3::zeros());
+    for t in tris {
+        let c = cross(t);
+        nsum += if c.dot(&first) < 0.0 { -c } else { c };
+        let a = 0.5 * c.norm();
+        area += a;
+        centre += (t[0] + t[1] + t[2]) * (a / 3.0);
+    }
+    let Some(n) = unit([nsum[0], nsum[1], nsum[2]]) else {
+        bail!("at `{path}`: the STL face's triangles have no area: expected a planar face");
+    };
+    centre /= area;
+    let size = tris
+        .iter()
+        .flatten()
+        .map(|p| (p - centre).norm())
+        .fold(0.0, f64::max);
+    let off = tris
+        .iter()
+        .flatten()
+        .map(|p| (p - centre).dot(&n).abs())
+        .fold(0.0, f64::max);
+    if !(off <= 1e-6 * size) {
+        bail!(
+            "at `{path}`: the STL face's corners lie up to {off:e} m off its plane (size {size:e} m): expected coplanar triangles (within 1e-6 of the size)"
+        );
+    }
+    let u = in_plane_axis(&n);
+    let v = n.cross(&u);
+    let uv = |p: &V3| [(p - centre).dot(&u), (p - centre).dot(&v)];
+    let tris_uv: Vec<[[f64; 2]; 3]> = tris
+        .iter()
+        .map(|t| [uv(&t[0]), uv(&t[1]), uv(&t[2])])
+        .collect();
+    let mut cdf = Vec::with_capacity(tris_uv.len());
+    let mut acc = 0.0;
+    for t in tris {
+        acc += 0.5 * cross(t).norm();
+        cdf.push(acc);
+    }
+    // outer edges: those of one triangle only (corners matched to 1e-9 of the size)
+    let key = |p: &[f64; 2]| {
+        let q = 1e-9 * size.max(f64::MIN_POSITIVE);
+        ((p[0] / q).round() as i64, (p[1] / q).round() as i64)
+    };
+    let mut count: std::collections::HashMap<((i64, i64), (i64, i64)), (usize, [[f64; 2]; 2])> =
+        std::collections::HashMap::new();
+    for t in &tris_uv {
+        for k in 0..3 {
+            let (p, q) = (t[k], t[(k + 1) % 3]);
+            let (kp, kq) = (key(&p), key(&q));
+            let e = if kp <= kq { (kp, kq) } else { (kq, kp) };
+            count.entry(e).or_insert((0, [p, q])).0 += 1;
+        }
+    }
+    let mut rim: Vec<[[f64; 2]; 2]> = count
+        .into_values()
+        .filter(|(c, _)| *c == 1)
+        .map(|(_, e)| e)
+        .collect();
+    rim.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    let half = [0, 1].map(|k| {
+        tris_uv
+            .iter()
+            .flatten()
+            .map(|p| p[k].abs())
+            .fold(0.0, f64::max)
+    });
+    Ok(FaceGeom {
+        centre,
+        n,
+        u,
+        v,
+        half,
+        disc: false,
+        poly: Some(Poly {
+            tris: tris_uv,
+            cdf,
+            rim,
+        }),
+    })
 }
 
 fn unit(a: Vec3) -> Option<V3> {
@@ -146,6 +395,7 @@ impl FaceGeom {
                         v,
                         half: [0.5 * la, 0.5 * lb],
                         disc: false,
+                        poly: None,
                     })
                 }
                 (None, Some(nn), Some(s)) => {
@@ -163,6 +413,7 @@ impl FaceGeom {
                         v: n.cross(&u),
                         half: [0.5 * s[0], 0.5 * s[1]],
                         disc: false,
+                        poly: None,
                     })
                 }
                 _ => bail!(
@@ -186,13 +437,18 @@ impl FaceGeom {
                     v: n.cross(&u),
                     half: [*radius, *radius],
                     disc: true,
+                    poly: None,
                 })
             }
+            Face::Stl { triangles, .. } => stl_geom(triangles, path),
         }
     }
 
     /// Face area [m^2].
     pub fn area(&self) -> f64 {
+        if let Some(p) = &self.poly {
+            return p.area();
+        }
         if self.disc {
             std::f64::consts::PI * self.half[0] * self.half[0]
         } else {
@@ -202,11 +458,43 @@ impl FaceGeom {
 
     /// Whether a particle of radius r fits on the face shrunk by r.
     pub fn fits(&self, r: f64) -> bool {
-        self.half[0] > r && self.half[1] > r
+        match &self.poly {
+            Some(p) => p.room() > r,
+            None => self.half[0] > r && self.half[1] > r,
+        }
+    }
+
+    /// Whether the point (a, b) of the face's plane, in (u, v) about the centre, is on the
+    /// face (its rim included).
+    #[inline]
+    pub fn contains(&self, a: f64, b: f64) -> bool {
+        match &self.poly {
+            Some(p) => p.contains(a, b),
+            None if self.disc => a * a + b * b <= self.half[0] * self.half[0],
+            None => a.abs() <= self.half[0] && b.abs() <= self.half[1],
+        }
     }
 
     /// A uniform point on the face shrunk by r (a rectangle's edges in by r, a disc's radius).
     fn sample(&self, r: f64, rng: &mut Rng) -> V3 {
+        if let Some(p) = &self.poly {
+            // a triangle by area, a point uniform in it; within r of the rim: drawn again
+            // (`fits` made sure there is room, so this ends)
+            loop {
+                let x = rng.range(0.0, p.area());
+                let k = p.cdf.partition_point(|&c| c < x).min(p.tris.len() - 1);
+                let t = &p.tris[k];
+                let (mut s1, mut s2) = (rng.uniform(), rng.uniform());
+                if s1 + s2 > 1.0 {
+                    (s1, s2) = (1.0 - s1, 1.0 - s2);
+                }
+                let a = t[0][0] + s1 * (t[1][0] - t[0][0]) + s2 * (t[2][0] - t[0][0]);
+                let b = t[0][1] + s1 * (t[1][1] - t[0][1]) + s2 * (t[2][1] - t[0][1]);
+                if p.rim_distance(a, b) >= r {
+                    return self.centre + self.u * a + self.v * b;
+                }
+            }
+        }
         let (a, b) = (self.half[0] - r, self.half[1] - r);
         if self.disc {
             loop {
@@ -223,6 +511,14 @@ impl FaceGeom {
     /// Points spanning the face: a rectangle's corners, a disc's rim at 16 angles plus the
     /// axis-aligned extremes (its bounding box exactly).
     pub fn outline(&self) -> Vec<V3> {
+        if let Some(p) = &self.poly {
+            return p
+                .rim
+                .iter()
+                .flatten()
+                .map(|q| self.centre + self.u * q[0] + self.v * q[1])
+                .collect();
+        }
         if self.disc {
             let r = self.half[0];
             let mut pts: Vec<V3> = (0..16)
