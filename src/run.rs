@@ -71,11 +71,14 @@ pub fn prepare(paths: &CasePaths, cfg: &Config) -> Result<Simulation> {
         }
     }
     let lim = &limits_sim.limits;
-    if let Some(msg) = lim.refuse(cfg.accept_large_dt) {
-        bail!("{}: {msg}", paths.json.display());
-    }
-    for w in lim.warnings() {
-        eprintln!("warning: {}: {w}", paths.json.display());
+    // the dt limits resolve collisions: a case where none can happen has none to resolve
+    if crate::case::advice::no_contact(cfg).is_none() {
+        if let Some(msg) = lim.refuse(cfg.accept_large_dt) {
+            bail!("{}: {msg}", paths.json.display());
+        }
+        for w in lim.warnings() {
+            eprintln!("warning: {}: {w}", paths.json.display());
+        }
     }
     match &cfg.restart.from {
         Some(f) => {

@@ -65,12 +65,13 @@ fn topic<'a>(all: &'a [Advice], t: &str) -> &'a Advice {
 
 #[test]
 fn bundled_coupled_cases_keep_their_voidage_model() {
-    // fluidisedBed h/d 2.29, packedBed 1.6, liquidBed 2.0 (divided); settling 40 (centre)
+    // fluidisedBed h/d 2.29, packedBed 1.6, liquidBed 2.0, mullerBed 4.64 (divided); settling 40 (centre)
     for (case, model, hd) in [
         ("fluidisedBed", "divided", 2.29),
         ("packedBed", "divided", 1.59),
         ("liquidBed", "divided", 2.0),
         ("settling", "centre", 40.0),
+        ("mullerBed", "divided", 4.64),
     ] {
         let dir = meshed_copy(case);
         let all = advise(&dir, |_| {});
@@ -80,6 +81,31 @@ fn bundled_coupled_cases_keep_their_voidage_model() {
         assert!(v.text.contains(&format!("h/d = {hd:.2}")), "{case}: {v}");
         common::cleanup(&dir);
     }
+}
+
+#[test]
+fn a_lone_sphere_without_walls_has_no_contact_limit_on_dt() {
+    // settling: one sphere, no wall, dt = 2.1 T_R: no collision to resolve, so neither the dt
+    // nor the stiffness rule binds (the settling study's 10 false alarms); a floor or a second
+    // sphere brings both back (a sphere settling onto a floor at terminal speed still touches it)
+    let dir = meshed_copy("settling");
+    let lone = advise(&dir, |_| {});
+    for t in ["dt", "stiffness"] {
+        let a = topic(&lone, t);
+        assert_eq!(a.level, Level::Holds, "{a}");
+        assert!(a.text.contains("no contact can happen"), "{a}");
+    }
+    let floor = advise(&dir, |v| {
+        v["walls"] = serde_json::json!([{ "type": "plane", "point": [0, 0, 0], "normal": [0, 0, 1],
+                                          "material": "particle", "name": "floor" }]);
+    });
+    assert_eq!(topic(&floor, "dt").level, Level::Warn, "{}", topic(&floor, "dt"));
+    let two = advise(&dir, |v| {
+        v["walls"] = serde_json::json!([]);
+        v["insertion"][0]["count"] = serde_json::json!(2);
+    });
+    assert_eq!(topic(&two, "dt").level, Level::Warn, "{}", topic(&two, "dt"));
+    common::cleanup(&dir);
 }
 
 #[test]

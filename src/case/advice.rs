@@ -10,6 +10,11 @@
 //! ```
 //! q_max = 1% of the radius: overlaps of 1-5% change packing and wave speeds (issue 15's
 //! stability map); softening to Y_soft lengthens the largest safe dt by (Y / Y_soft)^(2/5).
+//! Both limits resolve a collision, so they bind only where one can happen (`no_contact`): a
+//! case of at most one particle (a counted pack or lattice, no rate or stream, no restart) and
+//! no wall has nothing to collide with, and neither overlap nor dt limit applies (`run` then
+//! neither warns nor refuses on them). Any wall keeps them: a sphere that only settles onto a
+//! floor at its terminal velocity still contacts it, at the case's impact speed.
 //!
 //! Coupled cases, with the OpenFOAM mesh (cell size h = V_c^(1/3)), rho_f from
 //! constant/couplingProperties and nu from constant/transportProperties, d the smallest
@@ -323,6 +328,30 @@ pub fn peak_overlap_ratio(
     worst
 }
 
+/// Why no contact can happen in the case, if none can: at most one particle (counted packs
+/// and lattices only: a rate, a stream or a restart may hold more) and no wall. Then the
+/// contact limits on dt and stiffness resolve nothing (see the module doc).
+pub fn no_contact(cfg: &Config) -> Option<String> {
+    use super::Insertion;
+    if !cfg.walls.is_empty() || cfg.restart.from.is_some() {
+        return None;
+    }
+    let mut n = 0usize;
+    for ins in &cfg.insertion {
+        match ins {
+            Insertion::Pack { count: Some(c), .. } | Insertion::Lattice { count: Some(c), .. } => n += *c,
+            _ => return None,
+        }
+    }
+    (n <= 1).then(|| {
+        format!(
+            "no contact can happen ({n} particle, no wall): the contact limits (0.2 T_R, 20 steps \
+             per contact, the overlap) do not bind; a wall would bring them back, even for a \
+             sphere that only settles onto it"
+        )
+    })
+}
+
 /// The DEM advice: overlap and softening, the largest safe dt, the estimated cost.
 pub fn dem(
     cfg: &Config,
@@ -351,6 +380,16 @@ pub fn dem(
         }
     };
     let pct = G(100.0 * q);
+    if let Some(why) = no_contact(cfg) {
+        out.push(advice("stiffness", Level::Holds, why.clone()));
+        out.push(advice("dt", Level::Holds, why));
+        if cfg.coupling.is_none() {
+            if let Some(c) = dem_cost(cfg, templates, lim) {
+                out.push(cost_advice(&c, false));
+            }
+        }
+        return out;
+    }
     if q > guard {
         out.push(advice(
             "stiffness",
