@@ -99,13 +99,55 @@ fn a_lone_sphere_without_walls_has_no_contact_limit_on_dt() {
         v["walls"] = serde_json::json!([{ "type": "plane", "point": [0, 0, 0], "normal": [0, 0, 1],
                                           "material": "particle", "name": "floor" }]);
     });
-    assert_eq!(topic(&floor, "dt").level, Level::Warn, "{}", topic(&floor, "dt"));
+    assert_eq!(
+        topic(&floor, "dt").level,
+        Level::Warn,
+        "{}",
+        topic(&floor, "dt")
+    );
     let two = advise(&dir, |v| {
         v["walls"] = serde_json::json!([]);
         v["insertion"][0]["count"] = serde_json::json!(2);
     });
-    assert_eq!(topic(&two, "dt").level, Level::Warn, "{}", topic(&two, "dt"));
+    assert_eq!(
+        topic(&two, "dt").level,
+        Level::Warn,
+        "{}",
+        topic(&two, "dt")
+    );
     common::cleanup(&dir);
+}
+
+#[test]
+fn a_fluid_step_crossing_more_than_a_cell_is_warned() {
+    // fluidisedBed: 1.875 m/s over a fluid fraction 0.4, cells 7.5 x 5 x 5 mm (h = V^(1/3)
+    // = 5.72 mm): Co = 4.6875 dt_f / h = 0.41 at 5e-4 s (holds), 1.64 at 2e-3 s (the study's
+    // blow-up at 0.42 s)
+    let h = (7.5e-3f64 * 5e-3 * 5e-3).cbrt();
+    let at = |dt: f64| {
+        let dir = meshed_copy("fluidisedBed");
+        let control = dir.join("system/controlDict");
+        let text = std::fs::read_to_string(&control).unwrap();
+        assert!(
+            text.contains("deltaT          5e-4;"),
+            "{}",
+            control.display()
+        );
+        let text = text.replace("deltaT          5e-4;", &format!("deltaT          {dt:e};"));
+        std::fs::write(&control, text).unwrap();
+        let all = advise(&dir, |_| {});
+        common::cleanup(&dir);
+        topic(&all, "courant").clone()
+    };
+    let ok = at(5e-4);
+    assert_eq!(ok.level, Level::Holds, "{ok}");
+    let co: f64 = 1.875 / 0.4 * 5e-4 / h;
+    assert!(
+        ok.text.contains(&format!("through a bed {co:.3}")),
+        "{ok}: expected Co {co:.3}"
+    );
+    let bad = at(2e-3);
+    assert_eq!(bad.level, Level::Warn, "{bad}");
 }
 
 #[test]

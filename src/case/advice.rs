@@ -27,6 +27,15 @@
 //! virtual mass / weight ~ C_vm rho_f / rho_p   (accelerations of order g, C_vm = 1/2)
 //! Saffman lift / drag  = 1.615 / (3 pi) d sqrt(gamma / nu)   (Re << 1; 1% at gamma_1)
 //! ```
+//! ```text
+//! Co = (U_in / eps_bed) dt_f / h_min   the fluid Courant number of the gas through a bed:
+//!                                       U_in the largest velocity in 0/U (the inlet's
+//!                                       superficial value), eps_bed = 0.4 (a settled bed: the
+//!                                       fastest interstitial gas at that inlet; bubbles aside)
+//! ```
+//! Co above 1 is warned: the gas then crosses more than a cell per fluid step, outside where the
+//! PIMPLE step with one outer corrector stays stable (fluidisedBed at a 2e-3 s fluid step, Co
+//! 1.6, blew up at 0.42 s; at 5e-4 s, Co 0.41, it holds: issue 15's study over 0.3-1.0 s).
 //! A force below 1% of the weight is suggested off, one above it on. The lift's shear rate is
 //! the flow's, unknown before the run: the advice gives gamma_1 instead of a verdict.
 //! The drag is integrated exactly over every DEM step (see `dem::integration`), so a coupling
@@ -70,6 +79,8 @@ use std::path::Path;
 
 /// Overlap over radius above which softening changes the physics (issue 15: 1-5% fail).
 pub const MAX_OVERLAP: f64 = 0.01;
+/// The fluid fraction of a settled bed, for the interstitial gas velocity of the Courant rule.
+pub const BED_FLUID_FRACTION: f64 = 0.4;
 /// A fluid force below this share of the weight (or of the drag) is suggested off.
 pub const NEGLIGIBLE: f64 = 0.01;
 /// The cost model's constants, CPU seconds of one core (see the module doc), from the bundled
@@ -339,7 +350,9 @@ pub fn no_contact(cfg: &Config) -> Option<String> {
     let mut n = 0usize;
     for ins in &cfg.insertion {
         match ins {
-            Insertion::Pack { count: Some(c), .. } | Insertion::Lattice { count: Some(c), .. } => n += *c,
+            Insertion::Pack { count: Some(c), .. } | Insertion::Lattice { count: Some(c), .. } => {
+                n += *c
+            }
             _ => return None,
         }
     }
@@ -534,6 +547,7 @@ pub fn coupled(
     let g = (cfg.gravity[0].powi(2) + cfg.gravity[1].powi(2) + cfg.gravity[2].powi(2)).sqrt();
     // the cell size the particles see
     let mut cells = 0.0;
+    let mut h_smallest = None;
     let meshed = case
         .join("constant")
         .join("polyMesh")
@@ -555,6 +569,7 @@ pub fn coupled(
         h.sort_by(f64::total_cmp);
         if !h.is_empty() {
             let (h_min, h_med) = (h[0], h[h.len() / 2]);
+            h_smallest = Some(h_min);
             let r = h_min / d;
             let (voidage, alt) = match spec.voidage {
                 VoidageModel::Centre { .. } => ("centre", "divided"),
@@ -604,13 +619,40 @@ pub fn coupled(
             ));
         }
     }
+    let fluid_dt = std::fs::read_to_string(case.join("system").join("controlDict"))
+        .ok()
+        .and_then(|t| top_level_entries(&t).get("deltaT")?.parse::<f64>().ok())
+        .unwrap_or(spec.coupling_time);
+    if let (Some(h), Some(u_in)) = (h_smallest, largest_velocity(&case.join("0").join("U"))) {
+        if u_in > 0.0 {
+            let co = u_in / BED_FLUID_FRACTION * fluid_dt / h;
+            let (level, what) = if co > 1.0 {
+                (
+                    Level::Warn,
+                    format!(
+                        "above 1: the gas crosses more than a cell per fluid step (a fluid step \
+                         of {:.3e} s or less gives 1)",
+                        h * BED_FLUID_FRACTION / u_in
+                    ),
+                )
+            } else {
+                (Level::Holds, "at most 1".to_string())
+            };
+            out.push(advice(
+                "courant",
+                level,
+                format!(
+                    "fluid Courant number through a bed {} (inlet {u_in:.3} m/s over a fluid \
+                     fraction {BED_FLUID_FRACTION}, fluid step {fluid_dt:.3e} s, smallest cell \
+                     {h:.3e} m): {what}",
+                    G(co)
+                ),
+            ));
+        }
+    }
     // the cost: the DEM's part, the exchanges and the fluid solve
     if let Some(c) = dem_cost(cfg, templates, lim) {
         if cells > 0.0 {
-            let fluid_dt = std::fs::read_to_string(case.join("system").join("controlDict"))
-                .ok()
-                .and_then(|t| top_level_entries(&t).get("deltaT")?.parse::<f64>().ok())
-                .unwrap_or(spec.coupling_time);
             let c = coupled_cost(c, spec.coupling_time, cells, fluid_dt);
             out.push(cost_advice(&c, true));
         } else {
@@ -688,6 +730,28 @@ pub fn coupled(
         ));
     }
     Ok(out)
+}
+
+/// The largest magnitude of a `uniform (a b c)` vector in an OpenFOAM field file (0/U: the
+/// inlet's velocity); None if the file is missing or has none.
+fn largest_velocity(path: &Path) -> Option<f64> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let mut best: Option<f64> = None;
+    for part in text.split("uniform").skip(1) {
+        let Some(body) = part.trim_start().strip_prefix('(') else {
+            continue;
+        };
+        let Some(end) = body.find(')') else { continue };
+        let v: Vec<f64> = body[..end]
+            .split_whitespace()
+            .filter_map(|x| x.parse().ok())
+            .collect();
+        if v.len() == 3 {
+            let m = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            best = Some(best.map_or(m, |b: f64| b.max(m)));
+        }
+    }
+    best
 }
 
 fn force_advice(name: &'static str, on: bool, size: f64, of_what: &str) -> Advice {
