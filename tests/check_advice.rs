@@ -65,12 +65,13 @@ fn topic<'a>(all: &'a [Advice], t: &str) -> &'a Advice {
 
 #[test]
 fn bundled_coupled_cases_keep_their_voidage_model() {
-    // fluidisedBed h/d 2.29, packedBed 1.6, liquidBed 2.0 (divided); settling 40 (centre)
+    // fluidisedBed h/d 2.29, packedBed 1.6, liquidBed 2.0, mullerBed 4.64 (divided); settling 40 (centre)
     for (case, model, hd) in [
         ("fluidisedBed", "divided", 2.29),
         ("packedBed", "divided", 1.59),
         ("liquidBed", "divided", 2.0),
         ("settling", "centre", 40.0),
+        ("mullerBed", "divided", 4.64),
     ] {
         let dir = meshed_copy(case);
         let all = advise(&dir, |_| {});
@@ -80,6 +81,73 @@ fn bundled_coupled_cases_keep_their_voidage_model() {
         assert!(v.text.contains(&format!("h/d = {hd:.2}")), "{case}: {v}");
         common::cleanup(&dir);
     }
+}
+
+#[test]
+fn a_lone_sphere_without_walls_has_no_contact_limit_on_dt() {
+    // settling: one sphere, no wall, dt = 2.1 T_R: no collision to resolve, so neither the dt
+    // nor the stiffness rule binds (the settling study's 10 false alarms); a floor or a second
+    // sphere brings both back (a sphere settling onto a floor at terminal speed still touches it)
+    let dir = meshed_copy("settling");
+    let lone = advise(&dir, |_| {});
+    for t in ["dt", "stiffness"] {
+        let a = topic(&lone, t);
+        assert_eq!(a.level, Level::Holds, "{a}");
+        assert!(a.text.contains("no contact can happen"), "{a}");
+    }
+    let floor = advise(&dir, |v| {
+        v["walls"] = serde_json::json!([{ "type": "plane", "point": [0, 0, 0], "normal": [0, 0, 1],
+                                          "material": "particle", "name": "floor" }]);
+    });
+    assert_eq!(
+        topic(&floor, "dt").level,
+        Level::Warn,
+        "{}",
+        topic(&floor, "dt")
+    );
+    let two = advise(&dir, |v| {
+        v["walls"] = serde_json::json!([]);
+        v["insertion"][0]["count"] = serde_json::json!(2);
+    });
+    assert_eq!(
+        topic(&two, "dt").level,
+        Level::Warn,
+        "{}",
+        topic(&two, "dt")
+    );
+    common::cleanup(&dir);
+}
+
+#[test]
+fn a_fluid_step_crossing_more_than_a_cell_is_warned() {
+    // fluidisedBed: 1.875 m/s over a fluid fraction 0.4, cells 7.5 x 5 x 5 mm (h = V^(1/3)
+    // = 5.72 mm): Co = 4.6875 dt_f / h = 0.41 at 5e-4 s (holds), 1.64 at 2e-3 s (the study's
+    // blow-up at 0.42 s)
+    let h = (7.5e-3f64 * 5e-3 * 5e-3).cbrt();
+    let at = |dt: f64| {
+        let dir = meshed_copy("fluidisedBed");
+        let control = dir.join("system/controlDict");
+        let text = std::fs::read_to_string(&control).unwrap();
+        assert!(
+            text.contains("deltaT          5e-4;"),
+            "{}",
+            control.display()
+        );
+        let text = text.replace("deltaT          5e-4;", &format!("deltaT          {dt:e};"));
+        std::fs::write(&control, text).unwrap();
+        let all = advise(&dir, |_| {});
+        common::cleanup(&dir);
+        topic(&all, "courant").clone()
+    };
+    let ok = at(5e-4);
+    assert_eq!(ok.level, Level::Holds, "{ok}");
+    let co: f64 = 1.875 / 0.4 * 5e-4 / h;
+    assert!(
+        ok.text.contains(&format!("through a bed {co:.3}")),
+        "{ok}: expected Co {co:.3}"
+    );
+    let bad = at(2e-3);
+    assert_eq!(bad.level, Level::Warn, "{bad}");
 }
 
 #[test]
