@@ -127,26 +127,25 @@ pub fn check_case(paths: &CasePaths, cfg: &Config, spec: &CouplingSpec) -> Resul
             file.display()
         );
     }
-    // the trilinear voidage gives the drag its fluid velocity by its own weights (the driver
+    // the trilinear and kernel voidages give the drag its fluid velocity by their own weights (the driver
     // refuses these at the run too)
-    if matches!(
-        spec.voidage,
-        crate::coupling::voidage::VoidageModel::Trilinear { .. }
-    ) {
+    if spec.voidage.gathers_with_weights() {
         if on("dragVelocityFromFaces") {
             bail!(
-                "{}: dragVelocityFromFaces on with {}'s `coupling.voidage.model` \"trilinear\", \
+                "{}: dragVelocityFromFaces on with {}'s `coupling.voidage.model` \"{}\", \
                  whose weights give the drag its fluid velocity: expected dragVelocityFromFaces off",
                 file.display(),
-                dem_file.display()
+                dem_file.display(),
+                spec.voidage.name()
             );
         }
         if spec.forces.fluid_velocity != crate::coupling::forces::FluidVelocity::Interpolated {
             bail!(
-                "{}: `coupling.voidage.model` \"trilinear\" with `coupling.forces.fluid_velocity` \
+                "{}: `coupling.voidage.model` \"{}\" with `coupling.forces.fluid_velocity` \
                  \"cell\": expected \"interpolated\" (the fluid at the particle by the voidage's \
                  weights)",
-                dem_file.display()
+                dem_file.display(),
+                spec.voidage.name()
             );
         }
     }

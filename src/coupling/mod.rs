@@ -19,6 +19,7 @@ pub mod dust_concentration;
 #[cfg(feature = "mpi")]
 pub mod face_alpha_sampler;
 pub mod forces;
+pub mod kernel_voidage;
 #[cfg(feature = "mpi")]
 pub mod link;
 pub mod locate;

@@ -12,7 +12,9 @@
 //! - [`VoidageModel::BigParticle`]: the sphere sampled by a cubic lattice of equal-volume points
 //!   finer than the cells, for particles larger than cells;
 //! - [`VoidageModel::Trilinear`]: the centre's cloud-in-cell weights among the 8 nearest cell
-//!   centres, continuous in the particle's position (Cartesian meshes; `coupling::trilinear`).
+//!   centres, continuous in the particle's position (Cartesian meshes; `coupling::trilinear`);
+//! - [`VoidageModel::Kernel`]: a tent of fixed physical width b around the centre, integrated
+//!   over the cells, walls by mirror images (Cartesian meshes; `coupling::kernel_voidage`).
 //!
 //! The weights are kept per particle as flat CSR arrays ([`CellWeights`]), so that forces are
 //! distributed onto the same cells with the same weights (sum_j w_ij F_i = F_i exactly up to
@@ -86,6 +88,17 @@ pub enum VoidageModel {
         #[serde(default = "default_alpha_min")]
         alpha_min: f64,
     },
+    /// `kernel`: a tent of half-width `bandwidth` [m] around the centre, integrated over the
+    /// cells (see [`crate::coupling::kernel_voidage`]), used alike for the voidage, the fluid at
+    /// the particle and the force's reaction; Cartesian meshes only.
+    #[serde(rename = "kernel")]
+    Kernel {
+        /// Floor on alpha.
+        #[serde(default = "default_alpha_min")]
+        alpha_min: f64,
+        /// The tent's half-width b [m] (its full width at half maximum).
+        bandwidth: f64,
+    },
 }
 
 // `{"model": ...}` whose errors keep the path of the bad field
@@ -98,7 +111,8 @@ impl VoidageModel {
             VoidageModel::Centre { alpha_min }
             | VoidageModel::Divided { alpha_min }
             | VoidageModel::BigParticle { alpha_min, .. }
-            | VoidageModel::Trilinear { alpha_min } => *alpha_min,
+            | VoidageModel::Trilinear { alpha_min }
+            | VoidageModel::Kernel { alpha_min, .. } => *alpha_min,
         }
     }
 
@@ -109,10 +123,19 @@ impl VoidageModel {
             VoidageModel::Divided { .. } => "divided",
             VoidageModel::BigParticle { .. } => "bigParticle",
             VoidageModel::Trilinear { .. } => "trilinear",
+            VoidageModel::Kernel { .. } => "kernel",
         }
     }
 
-    /// Checks the values: 0 < alpha_min < 1, 2 <= points_per_diameter <= 64.
+    /// Whether the model's own weights give the particle its fluid (`trilinear`, `kernel`).
+    pub fn gathers_with_weights(&self) -> bool {
+        matches!(
+            self,
+            VoidageModel::Trilinear { .. } | VoidageModel::Kernel { .. }
+        )
+    }
+
+    /// Checks the values: 0 < alpha_min < 1, 2 <= points_per_diameter <= 64, bandwidth > 0.
     pub fn validate(&self) -> Result<()> {
         let a = self.alpha_min();
         if !(a > 0.0 && a < 1.0) {
@@ -128,6 +151,11 @@ impl VoidageModel {
         {
             if !(2..=64).contains(n) {
                 bail!("voidage model bigParticle: points_per_diameter is {n}: expected 2 to 64");
+            }
+        }
+        if let VoidageModel::Kernel { bandwidth: b, .. } = self {
+            if !(b.is_finite() && *b > 0.0) {
+                bail!("voidage model kernel: bandwidth is {b}: expected a length > 0 in metres");
             }
         }
         Ok(())
@@ -228,7 +256,9 @@ impl Voidage {
     pub fn new(model: &VoidageModel, n_cells: usize) -> Result<Voidage> {
         model.validate()?;
         let samples = match model {
-            VoidageModel::Centre { .. } | VoidageModel::Trilinear { .. } => Vec::new(),
+            VoidageModel::Centre { .. }
+            | VoidageModel::Trilinear { .. }
+            | VoidageModel::Kernel { .. } => Vec::new(),
             VoidageModel::Divided { .. } => divided_points(),
             VoidageModel::BigParticle {
                 points_per_diameter,
@@ -359,18 +389,34 @@ impl Voidage {
             _ => None,
         };
         let trilinear = matches!(self.model, VoidageModel::Trilinear { .. });
+        let kernel_b = match self.model {
+            VoidageModel::Kernel { bandwidth, .. } => Some(bandwidth),
+            _ => None,
+        };
         // the trilinear weights need the grid, whatever use_grid says
         let tri_grid = match &self.grid {
             Some((_, Some(g))) => Some(g),
             _ => None,
         };
-        if trilinear && tri_grid.is_none() {
+        if (trilinear || kernel_b.is_some()) && tri_grid.is_none() {
             bail!(
-                "voidage model trilinear: the fluid mesh ({} cells) is not a Cartesian grid \
+                "voidage model {}: the fluid mesh ({} cells) is not a Cartesian grid \
                  (every cell an axis-aligned box, as blockMesh writes a box): expected one, or \
                  use the divided model",
+                self.model.name(),
                 mesh.n_cells()
             );
+        }
+        if let (Some(b), Some(g)) = (kernel_b, tri_grid) {
+            let w = (0..3)
+                .map(|a| g.edges[a][g.edges[a].len() - 1] - g.edges[a][0])
+                .fold(f64::INFINITY, f64::min);
+            if b >= w {
+                bail!(
+                    "voidage model kernel: bandwidth is {b} m, the mesh's narrowest width {w} m: \
+                     expected a bandwidth below it (one mirror image per side)"
+                );
+            }
         }
         let (samples, soa, reach) = (&self.samples, &self.soa, self.reach);
         self.chunks[..n_chunks]
@@ -386,7 +432,16 @@ impl Voidage {
                     let before = buf.cells.len();
                     if cells[i] >= 0 {
                         let c = cells[i] as u32;
-                        if let Some(g) = tri_grid.filter(|_| trilinear) {
+                        if let (Some(g), Some(b)) = (tri_grid, kernel_b) {
+                            crate::coupling::kernel_voidage::weights(
+                                g,
+                                &positions[i],
+                                c,
+                                b,
+                                &mut buf.cells,
+                                &mut buf.weights,
+                            );
+                        } else if let Some(g) = tri_grid.filter(|_| trilinear) {
                             trilinear::weights(
                                 g,
                                 &positions[i],

@@ -36,7 +36,7 @@ use crate::coupling::mesh::FluidMesh;
 use crate::coupling::resolved::{Coverage, Sphere};
 use crate::coupling::smoothing::Smoother;
 use crate::coupling::trilinear::TrilinearSampler;
-use crate::coupling::voidage::{Voidage, VoidageModel};
+use crate::coupling::voidage::Voidage;
 use crate::dem::particles::V3;
 use crate::dem::sim::Simulation;
 use crate::dem::state::Prop;
@@ -372,21 +372,20 @@ impl<'a> Coupling<'a> {
              `coupling.forces.fluid_velocity` \"cell\": expected \"interpolated\""
         );
         // trilinear: the fluid at the particle with the voidage's own weights (no face alphas)
-        if matches!(
-            spec.voidage,
-            crate::coupling::voidage::VoidageModel::Trilinear { .. }
-        ) {
+        if spec.voidage.gathers_with_weights() {
             anyhow::ensure!(
                 face_alpha.is_none(),
                 "constant/couplingProperties sets dragVelocityFromFaces on, but {file} has \
-                 `coupling.voidage.model` \"trilinear\", whose weights give the drag its fluid \
-                 velocity: expected dragVelocityFromFaces off"
+                 `coupling.voidage.model` \"{}\", whose weights give the drag its fluid \
+                 velocity: expected dragVelocityFromFaces off",
+                spec.voidage.name()
             );
             anyhow::ensure!(
                 matches!(forces.fluid_velocity(), FluidVelocity::Interpolated),
-                "{file}: `coupling.voidage.model` \"trilinear\" with \
+                "{file}: `coupling.voidage.model` \"{}\" with \
                  `coupling.forces.fluid_velocity` \"cell\": expected \"interpolated\" (the \
-                 fluid at the particle by the voidage's weights)"
+                 fluid at the particle by the voidage's weights)",
+                spec.voidage.name()
             );
         }
         let props = dem_api::register(sim, forces.needs_slip_history(), spec.coupling_time)?;
@@ -583,10 +582,8 @@ impl<'a> Coupling<'a> {
                 s.compute(fc.eps, fc.u);
                 self.forces.compute(&fc, &pin, &*s, &mut self.pforces)?
             }
-            // trilinear: every field at the particle by the voidage's cloud-in-cell weights
-            FluidVelocity::Interpolated
-                if matches!(self.voidage.model(), VoidageModel::Trilinear { .. }) =>
-            {
+            // trilinear, kernel: every field at the particle by the voidage's own weights
+            FluidVelocity::Interpolated if self.voidage.model().gathers_with_weights() => {
                 let s = TrilinearSampler::new(self.voidage.weights(), fc.eps, fc.u);
                 self.forces.compute(&fc, &pin, &s, &mut self.pforces)?
             }

@@ -1,0 +1,214 @@
+//! The `kernel` voidage (a tent of fixed physical width integrated over the cells, walls by
+//! mirror images) on OpenFOAM box meshes: its weights against a numerical quadrature of the
+//! folded tent (1e-10), they sum to 1 (1e-14), a uniform lattice gives a uniform alpha up to the
+//! walls (1e-12), the particle volume in a slab made of whole cells on two meshes (cells of 4 and
+//! 6 mm) is the same on both (1e-12 relative: the averaging length is the kernel's, not the
+//! cell's), and a bandwidth wider than the mesh or not positive is refused.
+
+mod common;
+
+use common::*;
+use foamdem::coupling::locate::{Locator, OUTSIDE};
+use foamdem::coupling::mesh::FluidMesh;
+use foamdem::coupling::voidage::{sphere_volume, Voidage, VoidageModel};
+use nalgebra::Vector3;
+
+fn model(b: f64) -> VoidageModel {
+    VoidageModel::Kernel {
+        alpha_min: 1e-6,
+        bandwidth: b,
+    }
+}
+
+fn locate(loc: &Locator, x: &[Vector3<f64>]) -> Vec<i64> {
+    let mut cells = vec![OUTSIDE; x.len()];
+    let s = loc.locate_all(x, &mut cells);
+    assert_eq!(s.outside, 0, "test particles inside: {s}");
+    cells
+}
+
+/// The tent density of half-width b at t, folded at the bounds 0 and l (mirror images).
+fn folded_tent(s: f64, x: f64, l: f64, b: f64) -> f64 {
+    let k = |t: f64| (1.0 - t.abs() / b).max(0.0) / b;
+    k(s - x) + k(s + x) + k(s - (2.0 * l - x))
+}
+
+/// Its integral over [lo, hi] by composite Simpson on 2000 panels per tent kink-free piece
+/// (the kinks at x, x +- b and their images split the interval first).
+fn quadrature(x: f64, lo: f64, hi: f64, l: f64, b: f64) -> f64 {
+    let mut cuts = vec![lo, hi];
+    for c in [x, -x, 2.0 * l - x] {
+        for k in [c - b, c, c + b] {
+            if k > lo && k < hi {
+                cuts.push(k);
+            }
+        }
+    }
+    cuts.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let mut sum = 0.0;
+    for w in cuts.windows(2) {
+        let (a, z) = (w[0], w[1]);
+        let n = 2000;
+        let h = (z - a) / n as f64;
+        let mut s = folded_tent(a, x, l, b) + folded_tent(z, x, l, b);
+        for i in 1..n {
+            let f = folded_tent(a + i as f64 * h, x, l, b);
+            s += if i % 2 == 1 { 4.0 * f } else { 2.0 * f };
+        }
+        sum += s * h / 3.0;
+    }
+    sum
+}
+
+/// Weights equal the product of the three folded-tent cell integrals (by quadrature), cell by
+/// cell, at random points (near the walls too), and sum to 1; the mapped volume is the
+/// particles'.
+#[test]
+fn weights_are_the_folded_tent_integrals() {
+    let n = [6usize, 5, 8];
+    let l = [0.024, 0.02, 0.032];
+    let b = 0.006;
+    let case = block_mesh_case("kernel-weights", &box_dict(l, n), "binary");
+    let mesh = FluidMesh::read(&case).expect("mesh");
+    let loc = Locator::new(mesh.clone());
+    let mut rng = Rng(5);
+    let lo = Vector3::new(0.0, 0.0, 0.0);
+    let hi = Vector3::new(l[0], l[1], l[2]);
+    let x: Vec<Vector3<f64>> = (0..60).map(|_| rng.in_box(&lo, &hi)).collect();
+    let r = vec![0.001; x.len()];
+    let cells = locate(&loc, &x);
+    let mut v = Voidage::new(&model(b), mesh.n_cells()).expect("model");
+    v.compute(&loc, &x, &r, &cells).expect("compute");
+    let centres = mesh.cell_centres();
+    let h = [0, 1, 2].map(|a| l[a] / n[a] as f64);
+    let w = v.weights();
+    let (mut worst, mut worst_sum) = (0.0f64, 0.0f64);
+    for (p, xp) in x.iter().enumerate() {
+        let mut got = vec![0.0; mesh.n_cells()];
+        let (cs, ws) = w.of(p);
+        for (&c, &wt) in cs.iter().zip(ws) {
+            got[c as usize] += wt;
+        }
+        worst_sum = worst_sum.max((ws.iter().sum::<f64>() - 1.0).abs());
+        for c in 0..mesh.n_cells() {
+            let mut expect = 1.0;
+            for a in 0..3 {
+                let i = (centres[c][a] / h[a]).floor();
+                expect *= quadrature(xp[a], i * h[a], (i + 1.0) * h[a], l[a], b);
+            }
+            worst = worst.max((got[c] - expect).abs());
+        }
+    }
+    eprintln!("figure: kernel/weights_vs_quadrature = {worst:.2e}; reference 0 (Simpson over the folded tent); tolerance 1e-10; {}",
+        if worst <= 1e-10 { "pass" } else { "MISS" });
+    eprintln!(
+        "figure: kernel/weight_sum_deviation = {worst_sum:.2e}; reference 0; tolerance 1e-14; {}",
+        if worst_sum <= 1e-14 { "pass" } else { "MISS" }
+    );
+    assert!(worst <= 1e-10, "largest weight error {worst:e}");
+    assert!(worst_sum <= 1e-14, "weights sum off 1 by {worst_sum:e}");
+    let total: f64 = r.iter().map(|&r| sphere_volume(r)).sum();
+    let mapped: f64 = v.particle_volume().iter().sum();
+    let err = (mapped - total).abs() / total;
+    assert!(err <= 1e-12, "mapped {mapped} against {total}: {err:e}");
+    cleanup(&case);
+}
+
+/// A uniform lattice of particles (4 per cell and axis, its mirror images at the walls continue
+/// it) gives every cell the same alpha, the cells at the walls included.
+#[test]
+fn uniform_lattice_gives_uniform_alpha() {
+    let n = [4usize, 4, 6];
+    let h = 0.004;
+    let l = [0.016, 0.016, 0.024];
+    let case = block_mesh_case("kernel-uniform", &box_dict(l, n), "binary");
+    let mesh = FluidMesh::read(&case).expect("mesh");
+    let loc = Locator::new(mesh.clone());
+    let m = 4;
+    let mut x = Vec::new();
+    for i in 0..n[0] * m {
+        for j in 0..n[1] * m {
+            for k in 0..n[2] * m {
+                let f = |q: usize| (q as f64 + 0.5) * h / m as f64;
+                x.push(Vector3::new(f(i), f(j), f(k)));
+            }
+        }
+    }
+    let r = vec![0.0004; x.len()];
+    let cells = locate(&loc, &x);
+    let mut v = Voidage::new(&model(0.006), mesh.n_cells()).expect("model");
+    v.compute(&loc, &x, &r, &cells).expect("compute");
+    let expect = 1.0 - (m * m * m) as f64 * sphere_volume(0.0004) / (h * h * h);
+    let worst = v
+        .alpha()
+        .iter()
+        .map(|a| (a - expect).abs())
+        .fold(0.0, f64::max);
+    eprintln!("figure: kernel/uniform_alpha_deviation = {worst:.2e}; reference 0 (alpha {expect:.6}); tolerance 1e-12; {}",
+        if worst <= 1e-12 { "pass" } else { "MISS" });
+    assert!(worst <= 1e-12, "alpha differs from {expect} by {worst:e}");
+    cleanup(&case);
+}
+
+/// The same particles on cells of 4 mm and of 6 mm (a 24 x 24 x 36 mm box): the particle volume
+/// in every 12 mm slab (whole cells on both meshes) is the same, because a cell's weight is the
+/// kernel's integral over it and integrals add: the averaging length is b, not the cell.
+#[test]
+fn slab_volumes_are_the_same_on_two_meshes() {
+    let l = [0.024, 0.024, 0.036];
+    let mut rng = Rng(23);
+    let lo = Vector3::new(0.0, 0.0, 0.0);
+    let hi = Vector3::new(l[0], l[1], l[2]);
+    let x: Vec<Vector3<f64>> = (0..500).map(|_| rng.in_box(&lo, &hi)).collect();
+    let r = vec![0.001; x.len()];
+    let mut slabs = Vec::new();
+    for (name, n) in [("kernel-4mm", [6usize, 6, 9]), ("kernel-6mm", [4, 4, 6])] {
+        let case = block_mesh_case(name, &box_dict(l, n), "binary");
+        let mesh = FluidMesh::read(&case).expect("mesh");
+        let loc = Locator::new(mesh.clone());
+        let cells = locate(&loc, &x);
+        let mut v = Voidage::new(&model(0.006), mesh.n_cells()).expect("model");
+        v.compute(&loc, &x, &r, &cells).expect("compute");
+        let mut s = [0.0f64; 3];
+        for (c, &vp) in v.particle_volume().iter().enumerate() {
+            s[(mesh.cell_centres()[c].z / 0.012).floor() as usize] += vp;
+        }
+        slabs.push(s);
+        cleanup(&case);
+    }
+    let total: f64 = slabs[0].iter().sum();
+    let worst = (0..3)
+        .map(|k| (slabs[0][k] - slabs[1][k]).abs() / total)
+        .fold(0.0, f64::max);
+    eprintln!("figure: kernel/slab_volume_4mm_vs_6mm = {worst:.2e} (of the total); reference 0; tolerance 1e-12; {}",
+        if worst <= 1e-12 { "pass" } else { "MISS" });
+    assert!(
+        worst <= 1e-12,
+        "slabs {:?} against {:?}",
+        slabs[0],
+        slabs[1]
+    );
+}
+
+/// A bandwidth not below the mesh's narrowest width, or not positive, is refused with the value.
+#[test]
+fn bad_bandwidth_is_refused() {
+    let e = Voidage::new(&model(-0.001), 8).unwrap_err().to_string();
+    assert!(e.contains("bandwidth") && e.contains("-0.001"), "{e}");
+    let case = block_mesh_case(
+        "kernel-wide",
+        &box_dict([0.01, 0.01, 0.03], [2, 2, 6]),
+        "binary",
+    );
+    let mesh = FluidMesh::read(&case).expect("mesh");
+    let loc = Locator::new(mesh.clone());
+    let x = vec![mesh.cell_centres()[0]];
+    let cells = locate(&loc, &x);
+    let mut v = Voidage::new(&model(0.012), mesh.n_cells()).expect("model");
+    let e = v
+        .compute(&loc, &x, &[0.001], &cells)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("bandwidth") && e.contains("0.012"), "{e}");
+    cleanup(&case);
+}
