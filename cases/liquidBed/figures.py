@@ -48,6 +48,11 @@ WIDTH = 0.024
 A = WIDTH * WIDTH
 VP = math.pi / 6 * D ** 3
 STEPS = [(0.04, 1.0, 2.0), (0.07, 3.0, 4.0), (0.11, 5.0, 6.0)]
+# Allrun SCREEN=U: one velocity from rest for 1.5 s, figures over its last 0.75 s
+if os.environ.get("LIQUIDBED_SCREEN"):
+    STEPS = [(float(os.environ["LIQUIDBED_SCREEN"]), 0.75, 1.5)]
+# Allrun SHIFT=MM: the mesh (its cell layers) starts MM millimetres below the floor
+Z0 = -float(os.environ.get("LIQUIDBED_SHIFT_MM", "0") or 0) / 1000
 DEM_T0 = 0.3  # DEM time of OpenFOAM's t = 0 (the settled bed's restart)
 BIN = 0.0005
 TOL_RZ = 0.03
@@ -165,8 +170,9 @@ def main():
 
     snaps = snapshots()
     dz_cell = mesh_layers()
-    fine = [i * BIN for i in range(int(0.12 / BIN) + 1)]
-    cells = [i * dz_cell for i in range(int(round(0.12 / dz_cell)) + 1)]
+    # the 0.5 mm slabs start at the mesh's bottom, so that each cell layer holds whole slabs
+    fine = [Z0 + i * BIN for i in range(int(round(0.12 / BIN)) + 1)]
+    cells = [Z0 + i * dz_cell for i in range(int(round(0.12 / dz_cell)) + 1)]
     summary = []
     all_ok = True
     for (u, t0, t1) in STEPS:
