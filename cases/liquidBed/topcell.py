@@ -66,7 +66,7 @@ def main():
     snaps = fg.snapshots()
     for (u, t0, t1) in fg.STEPS:
         snap = [p for (t, p) in snaps if t0 <= t <= t1 + 1e-9]
-        acc = [[0, 0.0, 0.0, 0.0, 0.0] for _ in range(n_layers)]
+        acc = [[0, 0.0, 0.0, 0.0, 0.0, 0] for _ in range(n_layers)]
         for p in snap:
             z, vz, ufz, beta = read_fields(p)
             phi = fg.slab_fraction(z, edges)
@@ -77,7 +77,9 @@ def main():
                 eps_loc = max(1e-3, 1 - sum(win) / len(win))
                 a = acc[k]
                 a[0] += 1
-                a[1] += u / ufz[i] if ufz[i] > 0 else float("nan")
+                if ufz[i] > 0:  # (eps seen: where the fluid goes up, the 1-D estimate holds)
+                    a[1] += u / ufz[i]
+                    a[5] += 1
                 a[2] += eps_loc
                 a[3] += beta[i] * (ufz[i] - vz[i]) / wp
                 a[4] += di_felice(eps_loc, u / eps_loc - vz[i]) / wp
@@ -89,7 +91,7 @@ def main():
                 if a[0] == 0:
                     continue
                 n = a[0]
-                row = (k, fg.Z0 + k * dz, fg.Z0 + (k + 1) * dz, n / len(snap), a[1] / n, a[2] / n,
+                row = (k, fg.Z0 + k * dz, fg.Z0 + (k + 1) * dz, n / len(snap), a[1] / max(1, a[5]), a[2] / n,
                        a[3] / n, a[4] / n, a[3] / a[4])
                 f.write("%d %.4f %.4f %.1f %.4f %.4f %.4f %.4f %.4f\n" % row)
                 print("liquidBed/%s/topcell U %s layer %d [%.0f, %.0f] mm%s: %.1f particles, eps seen "
