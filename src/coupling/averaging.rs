@@ -261,6 +261,7 @@ pub fn average(
 /// known only after the interval, so it reaches the fluid one interval late: for the slow,
 /// heavy particles of a dense bed that lag turns the drag, which the fluid otherwise takes
 /// implicitly, into an explicit one and the bed's gas blows up (cases/fluidisedBed at 0.024 s).
+/// Call it after `average` with the same `map`: that checked the map in full, this only its shape.
 #[allow(clippy::too_many_arguments)]
 pub fn use_mean_drag(
     map: &CellWeights,
@@ -285,7 +286,10 @@ pub fn use_mean_drag(
         out.ksl.len(),
         cell_volume.len()
     );
-    map.check(np, nc)?;
+    // `average` checked this map in full (every cell index and weight sum) at this exchange;
+    // its shape against the counts is enough here (the full check was the second of two
+    // passes over every weight per exchange)
+    map.check_shape(np)?;
     for v in [&mut out.drag_sum, &mut out.exch_sum] {
         v.clear();
         v.resize(nc, Vector3::zeros());

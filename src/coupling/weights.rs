@@ -57,6 +57,30 @@ impl<'a> CellWeights<'a> {
         }
     }
 
+    /// Checks the CSR shape against the particle count in O(1): offsets' length and ends, one
+    /// weight per cell entry. For a map `check` has already passed (an entry's cell out of
+    /// range then still panics at its use rather than corrupting memory).
+    pub fn check_shape(&self, n_particles: usize) -> Result<()> {
+        ensure!(
+            self.offsets.len() == n_particles + 1,
+            "cell weights: offsets has {} entries, expected n_particles + 1 = {}",
+            self.offsets.len(),
+            n_particles + 1
+        );
+        ensure!(
+            self.offsets[0] == 0
+                && self.cells.len() == self.weights.len()
+                && self.offsets[n_particles] == self.cells.len(),
+            "cell weights: offsets[0] = {}, offsets[{n_particles}] = {}, {} cells, {} weights: \
+             expected 0 and offsets[{n_particles}] = cells = weights",
+            self.offsets[0],
+            self.offsets[n_particles],
+            self.cells.len(),
+            self.weights.len()
+        );
+        Ok(())
+    }
+
     /// Checks the CSR structure against the particle and cell counts.
     pub fn check(&self, n_particles: usize, n_cells: usize) -> Result<()> {
         ensure!(
