@@ -177,6 +177,63 @@ fn partner_that_never_starts_mpi_ends_the_job() {
     println!("figure: coupled_faults/partner_never_starts_seconds = {s:.2} s; reference 3 s (FOAMDEM_LINK_TIMEOUT); tolerance +5 s; pass");
 }
 
+/// The MPI_Init watchdogs of both sides take the case's own start limit
+/// (constant/couplingProperties `linkStartTimeout`), not only FOAMDEM_LINK_TIMEOUT: a partner
+/// that never starts MPI ends the job within 5 s of that limit, not before it. The OpenFOAM
+/// side's shim used to read only the variable and held the job for its default 300 s.
+fn never_starts(side: &str, tag: &str) -> (Run, f64) {
+    let case = small_case(tag, 0.02, 0.01, 1);
+    let cp = case.join("constant/couplingProperties");
+    let text = std::fs::read_to_string(&cp).unwrap();
+    std::fs::write(&cp, format!("{text}\nlinkStartTimeout 3; // s\n")).unwrap();
+    let apps = if side == "dem" {
+        "-np 1 sleep 100 : -np 1 \"$FOAMDEM\" run ."
+    } else {
+        "-np 1 demPimpleFoam : -np 1 sleep 100"
+    };
+    let r = sh(
+        &case,
+        &format!(
+            "unset FOAMDEM_LINK_TIMEOUT; t0=$(date +%s.%N); timeout -k 5 60 mpirun --oversubscribe \
+             {apps} > log.coupled 2>&1; rc=$?; t1=$(date +%s.%N); \
+             echo \"job ended $(echo \"$t1 - $t0\" | bc) s after the fault, rc $rc\"; cat log.coupled; exit $rc"
+        ),
+    );
+    let s = seconds_to_end(&r.log);
+    (r, s)
+}
+
+#[test]
+fn dem_gives_up_on_a_partner_that_never_starts_by_the_case_limit() {
+    let _g = setup();
+    let (r, s) = never_starts("dem", "nostart-case");
+    assert_ended_fast(
+        &r,
+        3.0 + 5.0,
+        &["DEM side", "never started MPI", "couplingProperties linkStartTimeout"],
+    );
+    assert!(s > 3.0, "ended {s} s after the start, before the 3 s limit");
+    println!("figure: coupled_faults/dem_partner_never_starts_case_limit_seconds = {s:.2} s; reference 3 s (couplingProperties linkStartTimeout); tolerance +5 s; pass");
+}
+
+#[test]
+fn openfoam_gives_up_on_a_partner_that_never_starts_by_the_case_limit() {
+    let _g = setup();
+    let (r, s) = never_starts("of", "nostart-of");
+    assert_ended_fast(
+        &r,
+        3.0 + 5.0,
+        &[
+            "MPMD shim (OpenFOAM side",
+            "never started MPI",
+            "constant/couplingProperties linkStartTimeout",
+            "limit 3.0 s",
+        ],
+    );
+    assert!(s > 3.0, "ended {s} s after the start, before the 3 s limit");
+    println!("figure: coupled_faults/openfoam_partner_never_starts_case_limit_seconds = {s:.2} s; reference 3 s (couplingProperties linkStartTimeout); tolerance +5 s; pass");
+}
+
 /// A case the DEM cannot build, found after the world handshake (a periodic axis shorter than
 /// three neighbour cut-offs): the DEM's error ends the job at once. It used to hang: the
 /// joined communicators' drop disconnected, a collective OpenFOAM never entered.
@@ -332,6 +389,45 @@ fn sigint_to_mpirun_stops_both_sides_at_one_time() {
         "monitor at {t_last} past the stop at {t}"
     );
     println!("figure: coupled_faults/sigint_mpirun_seconds = {s:.2} s; reference 5 s (issue 11: the job ends within 5 s of the fault); tolerance 0; pass");
+}
+
+/// SIGTERM or SIGINT sent to one process of the job (not to mpirun): that side stops at the
+/// next exchange and tells the other, both write the same time (the DEM its restart, OpenFOAM
+/// its fields), both say so, the job exits non-zero within 5 s, monitor and restart intact.
+fn signal_to_one_side(sig: &str, who: &str, needle: &str) -> f64 {
+    let _g = setup();
+    let case = small_case(&format!("sig{sig}-{who}"), 5.0, 1.0, 1);
+    let script = format!(
+        "{}{}kill -{sig} ${who}; t0=$(date +%s.%N)\n{}",
+        launch(1, ""),
+        find_pids(30),
+        AWAIT
+    );
+    let r = sh(&case, &script);
+    let s = assert_ended_fast(&r, 5.0, &[needle, "finished coupled run"]);
+    let t = last_restart_loads(&case);
+    let folder = case.join(format!("{}", (t * 1e6).round() / 1e6));
+    assert!(
+        folder.join("U").is_file(),
+        "no OpenFOAM fields at the restart's t = {t}: {}\n{}",
+        folder.display(),
+        r.log
+    );
+    let (_, t_last) = monitor_intact(&case);
+    assert!(t_last < t + 1e-9, "monitor at {t_last} past the stop at {t}");
+    s
+}
+
+#[test]
+fn sigterm_to_the_dem_stops_both_sides_at_one_time() {
+    let s = signal_to_one_side("TERM", "dem", "coupled: stopped by SIGTERM to the DEM");
+    println!("figure: coupled_faults/sigterm_dem_seconds = {s:.2} s; reference 5 s (issue 11: the job ends within 5 s of the fault); tolerance 0; pass");
+}
+
+#[test]
+fn sigint_to_openfoam_stops_both_sides_at_one_time() {
+    let s = signal_to_one_side("INT", "of", "coupled: stopped by SIGINT on OpenFOAM rank 0");
+    println!("figure: coupled_faults/sigint_openfoam_seconds = {s:.2} s; reference 5 s (issue 11: the job ends within 5 s of the fault); tolerance 0; pass");
 }
 
 #[test]

@@ -22,14 +22,19 @@
  *
  * MPI_Init and these collectives block (spinning) until every process of the job has joined;
  * when the other application never starts MPI they would block forever. A watchdog thread
- * ends the process after FOAMDEM_LINK_TIMEOUT seconds (default 300) unless they completed;
- * exiting without MPI_Finalize makes mpirun end the whole job.
+ * ends the process after the start limit unless they completed; exiting without MPI_Finalize
+ * makes mpirun end the whole job. The limit is the one the DEM side and the function object
+ * use for the start-up: FOAMDEM_LINK_TIMEOUT, else `linkStartTimeout` of the case's
+ * constant/couplingProperties (the case: `-case DIR` on the command line, else the working
+ * folder), else 300 s. (The shim used to read only the variable, so a case's own limit was
+ * ignored here and a partner that never started held OpenFOAM for 300 s.)
  */
 #define _POSIX_C_SOURCE 200809L
 #include <mpi.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -100,6 +105,7 @@ int foamdem_mpmd_disconnect(void)
 
 static volatile int init_done = 0;
 static double watch_limit = 300;
+static char watch_source[1200] = "the default 300 s";
 
 static double mono_now(void)
 {
@@ -117,11 +123,10 @@ static void *watchdog(void *arg)
         if (mono_now() - t0 > watch_limit) {
             fprintf(stderr,
                     "\nfoamdem MPMD shim (OpenFOAM side, pid %d): MPI_Init and the MPMD "
-                    "handshake have not completed after %.1f s (limit from %s): the other "
+                    "handshake have not completed after %.1f s (limit %.1f s, from %s): the other "
                     "application of this mpirun (the DEM, foamdem) never started MPI or never "
                     "joined the handshake; ending the job\n",
-                    (int)getpid(), mono_now() - t0,
-                    getenv("FOAMDEM_LINK_TIMEOUT") ? "FOAMDEM_LINK_TIMEOUT" : "the default 300 s");
+                    (int)getpid(), mono_now() - t0, watch_limit, watch_source);
             fflush(stderr);
             _exit(3);
         }
@@ -130,10 +135,67 @@ static void *watchdog(void *arg)
     return NULL;
 }
 
+/* The case folder: the argument after -case in /proc/self/cmdline (MPI_Init may be given no
+ * argv: the function object of a serial run calls it with none), else ".". */
+static void case_dir(char *out, size_t n)
+{
+    snprintf(out, n, ".");
+    FILE *f = fopen("/proc/self/cmdline", "rb");
+    if (!f) return;
+    char buf[8192];
+    size_t len = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[len] = '\0';
+    for (size_t i = 0; i < len; i += strlen(buf + i) + 1) {
+        if (strcmp(buf + i, "-case") == 0) {
+            size_t j = i + strlen(buf + i) + 1;
+            if (j < len) snprintf(out, n, "%s", buf + j);
+            return;
+        }
+    }
+}
+
+/* `key value;` in an OpenFOAM dictionary's text, outside // comments: the value, or -1 when
+ * the entry is absent; -2 when it is present but not a positive number. */
+static double dict_seconds(const char *path, const char *key)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) return -1;
+    char line[1024];
+    double v = -1;
+    const size_t kl = strlen(key);
+    while (fgets(line, sizeof line, f)) {
+        char *c = strstr(line, "//");
+        if (c) *c = '\0';
+        char *p = line;
+        while (*p == ' ' || *p == '\t') ++p;
+        if (strncmp(p, key, kl) != 0 || (p[kl] != ' ' && p[kl] != '\t')) continue;
+        char *end = NULL;
+        double x = strtod(p + kl, &end);
+        v = (end != p + kl && x > 0) ? x : -2;
+    }
+    fclose(f);
+    return v;
+}
+
 static void start_watchdog(void)
 {
     const char *env = getenv("FOAMDEM_LINK_TIMEOUT");
-    if (env && atof(env) > 0) watch_limit = atof(env);
+    if (env && atof(env) > 0) {
+        watch_limit = atof(env);
+        snprintf(watch_source, sizeof watch_source, "FOAMDEM_LINK_TIMEOUT");
+    } else {
+        char dir[1024], path[1100];
+        case_dir(dir, sizeof dir);
+        snprintf(path, sizeof path, "%s/constant/couplingProperties", dir);
+        const double v = dict_seconds(path, "linkStartTimeout");
+        if (v > 0) {
+            watch_limit = v;
+            snprintf(watch_source, sizeof watch_source, "%s linkStartTimeout", path);
+        }
+        /* v == -2 (not a positive number): the function object refuses it with its message
+           once MPI is up; until then the default holds */
+    }
     pthread_t th;
     if (pthread_create(&th, NULL, watchdog, NULL) == 0) pthread_detach(th);
 }
