@@ -430,6 +430,101 @@ fn sigint_to_openfoam_stops_both_sides_at_one_time() {
     println!("figure: coupled_faults/sigint_openfoam_seconds = {s:.2} s; reference 5 s (issue 11: the job ends within 5 s of the fault); tolerance 0; pass");
 }
 
+/// The settling case with 1000 spheres at dt 4e-9 s: 25,000 DEM steps per exchange, about
+/// 1.7 s of wall time per interval on an idle core (more when loaded), longer than mpirun's
+/// default 1 s grace between the SIGTERM it forwards and its SIGKILL.
+fn slow_case(tag: &str) -> Case {
+    // (0.5 s: 1.25e8 steps, under the 1e9-step limit of `dt`)
+    let case = small_case(tag, 0.5, 0.25, 1);
+    many_spheres(&case);
+    let json = case.join("DEM/dem.json");
+    let text = std::fs::read_to_string(&json).unwrap();
+    assert!(text.contains("\"dt\": 1e-5,"), "{text}");
+    std::fs::write(&json, text.replace("\"dt\": 1e-5,", "\"dt\": 4e-9,")).unwrap();
+    case
+}
+
+/// Shell: waits up to 180 s until log.coupled has `needle` (then $pids as [`find_pids`]).
+fn await_log(needle: &str) -> String {
+    format!(
+        "for i in $(seq 1800); do grep -q '{needle}' log.coupled 2>/dev/null && break; sleep 0.1; done\n{}",
+        find_pids(0)
+    )
+}
+
+/// Shell: waits up to 180 s until the monitor has `n` data lines (then $pids as [`find_pids`]).
+fn await_lines(n: usize) -> String {
+    format!(
+        "for i in $(seq 1800); do [ $(cat post/dem_monitor.csv 2>/dev/null | wc -l) -gt {n} ] && break; sleep 0.1; done\n{}",
+        find_pids(0)
+    )
+}
+
+/// The wall time of an interval the DEM reported at the signal ("an interval took X s").
+fn reported_interval(log: &str) -> f64 {
+    let i = log.find("an interval took ").expect("no interval in the signal message") + 17;
+    log[i..].split_whitespace().next().unwrap().parse().unwrap()
+}
+
+/// SIGINT to mpirun when an interval outlasts mpirun's grace: with the grace raised
+/// (`odls_base_sigkill_timeout`, as the DEM's note advises) the stop is clean; with the default
+/// the kill cuts the interval, and the DEM has said so, before (the one-time note naming both
+/// remedies) and at the signal. Before, that run ended with no word from the DEM.
+/// mpirun (Open MPI 4.1) sends SIGCONT, waits the grace, sends SIGTERM, waits the grace again
+/// and sends SIGKILL, whether or not the job has ended: the job takes twice the grace.
+#[test]
+fn sigint_to_mpirun_with_an_interval_longer_than_its_grace() {
+    let _g = setup();
+    let case = slow_case("slowgrace");
+    let script = format!(
+        "{}{}kill -INT $mpr; t0=$(date +%s.%N)\n{}",
+        launch(1, "OMPI_MCA_odls_base_sigkill_timeout=10"),
+        await_lines(4),
+        AWAIT
+    );
+    let r = sh(&case, &script);
+    let w = reported_interval(&r.log);
+    assert!(w < 10.0, "an interval of {w} s, not shorter than the raised grace:\n{}", r.log);
+    // mpirun: SIGCONT, the grace, SIGTERM, the grace, SIGKILL, whether or not the job ended
+    let within = 2.0 * 10.0 + 5.0;
+    let s = assert_ended_fast(
+        &r,
+        within,
+        &["coupled: got SIGTERM", "coupled: stopped by SIGTERM", "finished coupled run"],
+    );
+    let t = last_restart_loads(&case);
+    assert!(
+        case.join(format!("{}", (t * 1e6).round() / 1e6)).join("U").is_file(),
+        "no OpenFOAM fields at the restart's t = {t}:\n{}",
+        r.log
+    );
+    let (_, t_last) = monitor_intact(&case);
+    assert!(t_last < t + 1e-9, "monitor at {t_last} past the stop at {t}");
+    println!("figure: coupled_faults/sigint_mpirun_grace10_seconds = {s:.2} s (intervals of {w:.2} s, clean stop, restart at OpenFOAM's time); reference 20 s (twice mpirun's raised grace of 10 s); tolerance +5 s; pass");
+
+    let case = slow_case("slowkill");
+    let script = format!(
+        "{}{}kill -INT $mpr; t0=$(date +%s.%N)\n{}",
+        launch(1, ""),
+        await_log("coupled: note: an exchange interval"),
+        AWAIT
+    );
+    let r = sh(&case, &script);
+    let s = assert_ended_fast(
+        &r,
+        5.0,
+        &[
+            "coupled: note: an exchange interval takes",
+            "kill -INT",
+            "--mca odls_base_sigkill_timeout",
+            "coupled: got SIGTERM",
+            "it kills the job 1 s after forwarding",
+        ],
+    );
+    monitor_intact(&case);
+    println!("figure: coupled_faults/sigint_mpirun_default_grace_slow_interval_seconds = {s:.2} s; reference 5 s (issue 11: the job ends within 5 s of the fault); tolerance 0; pass");
+}
+
 #[test]
 fn two_ranks_without_parallel_suggest_it() {
     let _g = setup();

@@ -143,8 +143,12 @@ fn drive(
     let mut sim = crate::run::prepare(paths, cfg)?;
     let mut c = Coupling::connect(world, joined, timeouts, paths, spec, forces, &mut sim)?;
     let mut out = Output::new(paths, cfg, spec, &sim, &c)?;
+    // says at a signal where the run stops, and whether mpirun's kill comes first
+    let notice = link::StopNotice::start();
+    let mut intervals = 0u64;
     // every coupling step: the exchange's stages in order, then the DEM over the interval
     let end = loop {
+        let t_interval = Instant::now();
         let ex = match c.receive(&mut sim)? {
             Next::Exchange(ex) => ex,
             Next::Stop => break finished(&mut out, &mut sim)?,
@@ -171,8 +175,15 @@ fn drive(
             c.send(&mut sim)?;
         }
         out.output(&mut sim, &c, ex.index)?;
+        notice.heading_for(ex.time + spec.coupling_time);
         let steps = c.advance(&mut sim)?;
         out.progress(&sim, steps);
+        intervals += 1;
+        if intervals > 2 {
+            // (the first waits include OpenFOAM's start-up)
+            let wall = t_interval.elapsed().as_secs_f64();
+            notice.interval(wall);
+        }
     };
     drop(c); // disconnects from OpenFOAM, which has sent its stop or had ours
     out.finish(&mut sim, t_run)?;

@@ -50,7 +50,9 @@ use std::time::{Duration, Instant};
 
 pub use super::protocol::*;
 
+mod grace;
 mod wait;
+pub use grace::StopNotice;
 use wait::*;
 pub use wait::{mpi_init_watch, LinkTimeouts, Watchdog};
 
