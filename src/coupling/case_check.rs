@@ -113,6 +113,7 @@ pub fn check_case(paths: &CasePaths, cfg: &Config, spec: &CouplingSpec) -> Resul
     let props = parse_coupling_properties(&text, &file)?;
     // demPimpleFoam refuses these together at its start; say it before the launch
     let entries = top_level_entries(&text);
+    check_openfoam_entries(&entries, &file, case, spec)?;
     let on = |k: &str| {
         matches!(
             entries.get(k).map(String::as_str),
@@ -255,6 +256,96 @@ pub fn check_case(paths: &CasePaths, cfg: &Config, spec: &CouplingSpec) -> Resul
     Ok(lines)
 }
 
+/// What the OpenFOAM side refuses at its start, refused by `check` (the coupled fuzz test
+/// found each accepted by `check` and refused only once the job ran): couplingProperties'
+/// required `couplingTime` and `rho` (positive numbers), `mode` (known, and the DEM's), the
+/// switches (OpenFOAM's Switch words), `linkTimeout`/`linkStartTimeout` (as the DEM reads
+/// them); controlDict's `writeInterval` (positive); and a `cyclic` patch of the mesh's
+/// boundary file without its `neighbourPatch`.
+fn check_openfoam_entries(
+    entries: &std::collections::BTreeMap<String, String>,
+    file: &Path,
+    case: &Path,
+    spec: &CouplingSpec,
+) -> Result<()> {
+    let f = file.display();
+    for key in ["couplingTime", "rho"] {
+        match entries.get(key) {
+            None => bail!(
+                "{f}: no `{key}` entry: expected {} (demPimpleFoam requires it)",
+                if key == "rho" {
+                    "the fluid density in kg/m^3, e.g. `rho 1000;`"
+                } else {
+                    "the fluid time between exchanges in s, e.g. `couplingTime 1e-4;`"
+                }
+            ),
+            Some(v) => {
+                if !v.parse::<f64>().is_ok_and(|x| x > 0.0 && x.is_finite()) {
+                    bail!("{f}: {key} {v}: expected a positive number");
+                }
+            }
+        }
+    }
+    if let Some(m) = entries.get("mode") {
+        let of = match m.as_str() {
+            "unresolved" => crate::coupling::resolved::CouplingMode::Unresolved,
+            "resolved" => crate::coupling::resolved::CouplingMode::Resolved,
+            _ => bail!("{f}: mode {m}: expected unresolved (demPimpleFoam) or resolved (demIBFoam)"),
+        };
+        if of != spec.mode {
+            bail!(
+                "coupling mode mismatch: {f} has `mode {m};` but the DEM's `coupling.mode` is                  \"{}\": expected the same mode on both sides",
+                spec.mode.name()
+            );
+        }
+    }
+    const SWITCH: [&str; 10] = ["on", "off", "yes", "no", "true", "false", "y", "n", "t", "f"];
+    for key in [
+        "ddtAlpha",
+        "explicitSource",
+        "faceFluxVelocity",
+        "dragVelocityFromFaces",
+        "ddtAlphaParticleFlux",
+    ] {
+        if let Some(v) = entries.get(key) {
+            if !SWITCH.contains(&v.as_str()) {
+                bail!("{f}: {key} {v}: expected on or off");
+            }
+        }
+    }
+    crate::coupling::link::LinkTimeouts::from_case(case)?;
+    let control = case.join("system").join("controlDict");
+    if let Ok(text) = std::fs::read_to_string(&control) {
+        if let Some(v) = top_level_entries(&text).get("writeInterval") {
+            if !v.parse::<f64>().is_ok_and(|x| x > 0.0 && x.is_finite()) {
+                bail!("{}: writeInterval {v}: expected a positive number", control.display());
+            }
+        }
+    }
+    let boundary = case.join("constant").join("polyMesh").join("boundary");
+    if let Ok(text) = std::fs::read_to_string(&boundary) {
+        // each patch `name { ... }` of the list: a cyclic one names its partner
+        let text = strip_comments(&text);
+        let mut rest = text.as_str();
+        while let Some(open) = rest.find('{') {
+            let name = rest[..open].split_whitespace().last().unwrap_or("").to_string();
+            let Some(close) = rest[open..].find('}') else { break };
+            let body = &rest[open + 1..open + close];
+            let typ = body
+                .split(';')
+                .find_map(|e| e.trim().strip_prefix("type").map(str::trim));
+            if typ == Some("cyclic") && !body.contains("neighbourPatch") {
+                bail!(
+                    "{}: patch `{name}` has type cyclic but no neighbourPatch: expected                      `neighbourPatch <the other half>;` (or type wall/patch)",
+                    boundary.display()
+                );
+            }
+            rest = &rest[open + close + 1..];
+        }
+    }
+    Ok(())
+}
+
 /// Whether the case has an OpenFOAM mesh the DEM side can read (serial or decomposed).
 fn has_mesh(case: &std::path::Path) -> bool {
     case.join("constant").join("polyMesh").is_dir()
@@ -378,8 +469,8 @@ pub fn compare_spans(
 ) -> Result<()> {
     if ((dem_end - dem_now) - (of_end - of_start)).abs() > 0.5 * dem_dt {
         bail!(
-            "end time mismatch: OpenFOAM runs from t = {of_start} s to endTime {of_end} s \
-             ({}), {:.9} s; the DEM from t = {dem_now} s to end_time {dem_end} s ({}), {:.9} s: \
+            "end time mismatch: OpenFOAM runs from t = {of_start} s (its startFrom, startTime) \
+             to endTime {of_end} s ({}), {:.9} s; the DEM from t = {dem_now} s to end_time {dem_end} s ({}), {:.9} s: \
              the coupled run follows OpenFOAM's endTime, so the two spans must be equal; set \
              end_time to {} s",
             control_dict.display(),

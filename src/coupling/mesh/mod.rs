@@ -788,7 +788,8 @@ impl RankMesh {
         }
         if next != n_faces {
             bail!(
-                "{}: count mismatch: patches cover faces up to {} but the mesh has {} faces",
+                "{}: count mismatch: patches cover faces up to {} but the mesh has {} faces \
+                 (each patch's startFace + nFaces)",
                 bf.display(),
                 next,
                 n_faces
