@@ -6,7 +6,9 @@
 //! (check within 30 s, the coupled run within 60 s, both killed by their own pids through
 //! `timeout`), a refusal (non-zero exit) whose message names the mutated file and its field,
 //! and no half-written output (no `.tmp` file left, the monitor ends with a whole line).
-//! What `check` accepts and the coupled run then refuses is listed, with its message.
+//! What `check` accepts and the coupled run then refuses is listed, with its message; one
+//! such gap is known (a patch renamed in the mesh but not in 0/), any other fails the test.
+//! Five legitimate changes (both sides edited alike) must pass `check` and run cleanly.
 
 mod ofside;
 use ofside::*;
@@ -19,6 +21,10 @@ struct Variant {
     field: &'static str,
     what: String,
     edit: Box<dyn Fn(&str) -> String>,
+    /// A legitimate change (both sides edited alike, `also`): must pass check and run.
+    legit: bool,
+    /// Further plain replacements (file, from, to).
+    also: Vec<(&'static str, &'static str, &'static str)>,
 }
 
 /// Replaces the entry `key` of an OpenFOAM dictionary text by `key value;`, or removes it
@@ -62,6 +68,8 @@ fn variants() -> Vec<Variant> {
             field: key,
             what: format!("{key} {val:?}"),
             edit: Box::new(move |t| dict_set(t, key, val)),
+            legit: false,
+            also: Vec::new(),
         });
     }
     for (key, val) in [
@@ -75,6 +83,8 @@ fn variants() -> Vec<Variant> {
             field: key,
             what: format!("added {key} {val}"),
             edit: Box::new(move |t| format!("{t}\n{key} {val};\n")),
+            legit: false,
+            also: Vec::new(),
         });
     }
     let js = "DEM/dem.json";
@@ -103,6 +113,8 @@ fn variants() -> Vec<Variant> {
                 assert!(t.contains(from), "no `{from}` in dem.json");
                 t.replacen(from, to, 1)
             }),
+            legit: false,
+            also: Vec::new(),
         });
     }
     let b = "constant/polyMesh/boundary";
@@ -121,6 +133,38 @@ fn variants() -> Vec<Variant> {
                 assert!(t.contains(from), "no `{from}` in boundary:\n{t}");
                 t.replacen(from, to, 1)
             }),
+            legit: false,
+            also: Vec::new(),
+        });
+    }
+    // legitimate changes, which must pass check and run cleanly
+    let legit: [(&str, Vec<(&'static str, &'static str, &'static str)>); 5] = [
+        ("linkTimeout 30", vec![(cp, "model           A;", "model           A;\nlinkTimeout 30;")]),
+        ("voidage divided", vec![(js, "\"model\": \"centre\"", "\"model\": \"divided\"")]),
+        (
+            "couplingTime 2e-4 on both sides",
+            vec![
+                (cp, "couplingTime    1e-4;", "couplingTime    2e-4;"),
+                (js, "\"coupling_time\": 1e-4", "\"coupling_time\": 2e-4"),
+            ],
+        ),
+        (
+            "end 0.0015 s on both sides",
+            vec![
+                ("system/controlDict", "endTime 0.002;", "endTime 0.0015;"),
+                (js, "\"end_time\": 0.002", "\"end_time\": 0.0015"),
+            ],
+        ),
+        ("writeInterval 5", vec![("system/controlDict", "writeInterval 10;", "writeInterval 5;")]),
+    ];
+    for (what, also) in legit {
+        v.push(Variant {
+            file: also[0].0,
+            field: "",
+            what: format!("legitimate: {what}"),
+            edit: Box::new(|t| t.to_string()),
+            legit: true,
+            also,
         });
     }
     let cd = "system/controlDict";
@@ -138,6 +182,8 @@ fn variants() -> Vec<Variant> {
             field: key,
             what: format!("{key} {val:?}"),
             edit: Box::new(move |t| dict_set(t, key, val)),
+            legit: false,
+            also: Vec::new(),
         });
     }
     v
@@ -192,6 +238,12 @@ fn mutated_coupled_cases_fail_clearly_or_run_cleanly() {
         let path = case.join(var.file);
         let text = std::fs::read_to_string(&path).unwrap();
         std::fs::write(&path, (var.edit)(&text)).unwrap();
+        for (file, from, to) in &var.also {
+            let p = case.join(file);
+            let t = std::fs::read_to_string(&p).unwrap();
+            assert!(t.contains(from), "no `{from}` in {file}:\n{t}");
+            std::fs::write(&p, t.replacen(from, to, 1)).unwrap();
+        }
         let label = format!("#{k} {}: {}", var.file, var.what);
         let name = Path::new(var.file).file_name().unwrap().to_str().unwrap();
         let c = sh(&case, "timeout -k 5 30 \"$FOAMDEM\" check . 2>&1");
@@ -201,6 +253,10 @@ fn mutated_coupled_cases_fail_clearly_or_run_cleanly() {
         }
         if c.code == Some(101) || c.log.contains("panicked") {
             problems.push(format!("{label}: check panicked:\n{}", c.log));
+            continue;
+        }
+        if var.legit && !c.ok {
+            problems.push(format!("{label}: check refused a legitimate change:\n{}", c.log));
             continue;
         }
         if !c.ok {
@@ -223,6 +279,8 @@ fn mutated_coupled_cases_fail_clearly_or_run_cleanly() {
             problems.push(format!("{label}: the coupled run hung:\n{}", r.log));
         } else if r.log.contains("panicked") {
             problems.push(format!("{label}: the coupled run panicked:\n{}", r.log));
+        } else if var.legit && !r.ok {
+            problems.push(format!("{label}: the run of a legitimate change failed:\n{}", r.log));
         } else if !r.ok {
             if !names_file_and_field(&r.log, &var) {
                 problems.push(format!(
@@ -256,6 +314,13 @@ fn mutated_coupled_cases_fail_clearly_or_run_cleanly() {
     );
     for l in &run_refused {
         println!("  accepted by check, refused by the run: {l}");
+    }
+    // the one gap left: check does not compare the patch names of the field files in 0/
+    // with the mesh's boundary (OpenFOAM refuses it at once, naming 0/p and the patch)
+    for l in &run_refused {
+        if !l.contains("`walls` -> `sides`") {
+            problems.push(format!("check accepted what the run refused: {l}"));
+        }
     }
     println!(
         "figure: fuzz_coupled/variants_with_a_problem = {}; reference 0 (issue 11: no panic, no hang, refusals name file and field, no half-written output); tolerance 0; {}",
