@@ -261,10 +261,13 @@ fn case_the_dem_cannot_build_ends_the_job_at_once() {
          \"$FOAMDEM\" run . > log.coupled 2>&1; rc=$?; t1=$(date +%s.%N); \
          echo \"job ended $(echo \"$t1 - $t0\" | bc) s after the fault, rc $rc\"; cat log.coupled; exit $rc",
     );
+    // the DEM's own error line, not mpirun's MPI_ABORT notice: Open MPI 4.1 sometimes loses
+    // that help text ("Data unpack would read past end of buffer in show_help.c") while the
+    // job still ends at once with the DEM's error and a non-zero code
     let s = assert_ended_fast(
         &r,
         5.0,
-        &["periodic domain", "neighbour cut-offs", "MPI_ABORT"],
+        &["periodic domain", "neighbour cut-offs", "foamdem: error:"],
     );
     println!("figure: coupled_faults/unbuildable_case_seconds = {s:.2} s; reference 5 s (issue 11: the job ends within 5 s of the fault); tolerance 0; pass");
 }
