@@ -366,3 +366,58 @@ fn shared_cells_weight_the_velocities_and_cap_the_fraction() {
     assert!(alpha.iter().filter(|&&x| x == 1.0).count() > 0);
     cleanup(&case);
 }
+
+/// The band of Up beyond the covered cells (demIBFoam's sub-cell forcing takes U - Up a cell or
+/// two off the surface): the covered cells keep the covering velocity; every uncovered cell
+/// whose centre lies within the band of a sphere's surface, and only those, gets the rigid-body
+/// velocity of the nearest sphere; beyond, Up is 0. Two spheres, a gap of 3 cells between them.
+#[test]
+fn up_band_is_the_nearest_spheres_motion() {
+    let n = 24;
+    let (case, loc) = box_mesh("rgeo-band", n);
+    let mesh = loc.mesh();
+    let h = 1.0 / n as f64;
+    let a = Sphere {
+        x: Vector3::new(0.3, 0.5, 0.5),
+        v: Vector3::new(1.0, 0.0, 0.0),
+        w: Vector3::new(0.0, 0.0, 2.0),
+        r: 3.0 * h,
+    };
+    let b = Sphere {
+        x: Vector3::new(0.3 + 9.0 * h, 0.5, 0.5),
+        v: Vector3::new(0.0, -1.0, 0.0),
+        w: Vector3::new(1.0, 0.0, 0.0),
+        r: 3.0 * h,
+    };
+    let band = 4.0;
+    let cov = Coverage::compute(&loc, &[a, b]);
+    let inner = cov.particle_velocity(&[a, b], mesh);
+    let u = cov.particle_velocity_band(&[a, b], mesh, band);
+    let alpha = cov.solid_fraction(mesh.n_cells());
+    let (mut in_band, mut beyond) = (0, 0);
+    for c in 0..mesh.n_cells() {
+        let xc = mesh.cell_centres()[c];
+        if alpha[c] > 0.0 {
+            assert_eq!(u[c], inner[c], "covered cell {c}");
+            continue;
+        }
+        let (da, db) = ((xc - a.x).norm() - a.r, (xc - b.x).norm() - b.r);
+        let near = if da <= db { &a } else { &b };
+        if da.min(db) <= band * h * (1.0 - 1e-9) {
+            in_band += 1;
+            let want = near.v + near.w.cross(&(xc - near.x));
+            assert!(
+                (u[c] - want).norm() <= 1e-15 * want.norm().max(1.0),
+                "band cell {c}"
+            );
+        } else if da.min(db) > band * h * (1.0 + 1e-9) {
+            beyond += 1;
+            assert_eq!(u[c], Vector3::zeros(), "cell {c} beyond the band");
+        }
+    }
+    assert!(
+        in_band > 500 && beyond > 1000,
+        "{in_band} band cells, {beyond} beyond"
+    );
+    cleanup(&case);
+}

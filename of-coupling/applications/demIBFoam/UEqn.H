@@ -9,8 +9,16 @@ tmp<fvVectorMatrix> tUEqn
 fvVectorMatrix& UEqn = tUEqn.ref();
 // the mean pressure gradient of a periodic box, as a uniform source
 UEqn += meanPressureGradient;
-// the particles' forcing on the share lambda of each cell (forcing.H)
-UEqn -= lambda*hIB;
+// the particles' forcing (forcing.H): subCell's hIB is per unit cell volume, blend's per unit
+// solid volume on the share lambda of each cell
+if (subCellForcing)
+{
+    UEqn -= hIB;
+}
+else
+{
+    UEqn -= lambda*hIB;
+}
 
 UEqn.relax();
 

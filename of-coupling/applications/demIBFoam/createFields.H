@@ -46,12 +46,30 @@ const dimensionedVector meanPressureGradient
 // partly covered that widens the sphere by about half a cell (K +8 % at 8 cells per diameter
 // in periodicArray), and at a small lambda it converges over ~1/lambda steps. Cells below it
 // get the plain blend each step. 0.5: the cells whose centre is about inside the sphere.
+// Only for `forcing blend`; the default `forcing subCell` carries every covered cell.
 const scalar carryLambda = couplingProperties.getOrDefault<scalar>("carryLambda", 0.5);
 if (carryLambda <= 0 || carryLambda > 1)
 {
     FatalIOErrorInFunction(couplingProperties)
         << "carryLambda " << carryLambda << ": expected a solid fraction in (0, 1]"
         << exit(FatalIOError);
+}
+// The forcing of partly covered cells (forcing.H): subCell, each covered cell held at the
+// velocity of its centre's distance from the surface (no threshold); blend, the plain blend
+// with carryLambda (kept for comparison)
+const word forcingName = couplingProperties.getOrDefault<word>("forcing", "subCell");
+if (forcingName != "subCell" && forcingName != "blend")
+{
+    FatalIOErrorInFunction(couplingProperties)
+        << "forcing " << forcingName << ": expected subCell (the default) or blend"
+        << exit(FatalIOError);
+}
+const bool subCellForcing = (forcingName == "subCell");
+// Each cell's bounding-box spans, for the plane of its solid fraction (subCell.H)
+vectorField cellSpan(mesh.nCells());
+forAll(cellSpan, i)
+{
+    cellSpan[i] = boundBox(mesh.points(), mesh.cellPoints()[i], false).span();
 }
 if (couplingProperties.getOrDefault<word>("mode", "unresolved") != "resolved")
 {
@@ -90,10 +108,10 @@ volVectorField fIBSum
     zeroGradientFvPatchVectorField::typeName
 );
 
-// The forcing per unit solid volume (kinematic, m/s^2), kept from step to step: the momentum
-// equation carries lambda hIB, and each step's forcing adds its correction (Up - U*)/deltaT.
-// In the steady state the correction vanishes and the momentum solve itself holds Up in the
-// covered share of the cells: the split between the implicit viscous step and the forcing,
+// The forcing (kinematic, m/s^2; forcing subCell: per unit cell volume, the momentum
+// equation carries hIB; forcing blend: per unit solid volume, it carries lambda hIB), kept
+// from step to step, each step's forcing adding its correction. In the steady state the
+// correction vanishes and the momentum solve itself holds the imposed velocity: the split between the implicit viscous step and the forcing,
 // whose error grows with nu deltaT/h^2, drops out (iterated direct forcing in the manner of
 // Luo et al. 2007, Phys. Rev. E 76, 066709; Kempe & Froehlich 2012).
 volVectorField hIB

@@ -15,24 +15,29 @@ Description
     fraction of each cell and Up the particles' velocity there (both from the DEM through the
     foamdemCoupling function object, every couplingTime):
 
-        U** = (1 - lambda) U* + lambda Up                     (forcing)
+        U** = U_target in the covered cells (Up where wholly covered; below)   (forcing)
         laplacian(chi) = div(U**),  U = U** - grad chi,  p += chi/deltaT   (projection)
 
     so the velocity is again divergence-free and the pressure consistent with it. The
     forcing is iterated from step to step (Luo et al. 2007): the momentum equation carries
-    lambda hIB, hIB the forcing per unit solid volume, and each step adds its correction,
+    lambda hIB, hIB the forcing per unit solid volume, and each step adds its correction, so
+    in a steady state the momentum solve itself holds the imposed velocity (with the forcing
+    applied only after the implicit viscous step, a fixed sphere in Stokes flow at
+    nu deltaT/h^2 = 6 lost 84 % of its drag). What a partly covered cell is held at
+    (couplingProperties `forcing`, forcing.H):
 
-        hIB += (Up - U*)/deltaT,
+      subCell (default): every covered cell, each at the velocity its centre has at its
+        distance d from the surface, U = Up + t(2 - t) W_1 + t(t - 1)/2 W_2 (t = d/delta,
+        W_k = U - Up at k cells off the surface along the normal; d from the plane of the
+        cell's solid fraction, subCell.H): the no-slip surface where the sphere is, whatever
+        a cell's share, with no threshold; the correction (U - U*)/(lambda deltaT);
+      blend (2026-12-20): U** = (1 - lambda) U* + lambda Up, hIB += (Up - U*)/deltaT, carried
+        only where lambda >= carryLambda (0.5): its threshold set the drag (periodic array
+        at 16 cells per diameter: K -7.2 % at 0.5, +0.9 % at 0.1, while the spinning
+        sphere's torque went from -15.5 % to +9.9 %), kept for comparison.
 
-    so in a steady state the momentum solve itself holds Up in the covered cells (with the
-    forcing applied only after the implicit viscous step, a fixed sphere in Stokes flow at
-    nu deltaT/h^2 = 6 lost 84 % of its drag). hIB is carried only in cells with
-    lambda >= carryLambda (couplingProperties, default 0.5): carried in a partly covered cell
-    its fixed point holds the whole cell at Up, a sphere wider by about half a cell (periodic
-    array at 8 cells per diameter: K +2.5 % and still rising, converging over ~1/lambda steps);
-    there the plain blend acts each step, whose leak through the viscous step shrinks with
-    nu deltaT/h^2 (keep it below about 1). The momentum taken from the fluid of a cell in a
-    step is rho lambda hIB deltaT per unit volume; its reaction per unit solid volume,
+    The momentum taken from the fluid of a cell in a step is rho lambda hIB deltaT per unit
+    volume; its reaction per unit solid volume,
 
         fIB = -rho hIB                                        [N/m^3]
 
@@ -57,6 +62,8 @@ Description
 #include "zeroGradientFvPatchFields.H"
 #include "fixedValueFvPatchFields.H"
 #include "emptyFvPatch.H"
+#include "interpolationCellPoint.H"
+#include "subCell.H"
 
 int main(int argc, char *argv[])
 {

@@ -16,7 +16,8 @@ use crate::coupling::resolved::MeshGeometry;
 ///     as an external force and torque (contacts stay the DEM's);
 ///   coverage: which cells each sphere covers and how much, phi_pc (`resolved::Coverage`);
 ///   resolved fields: the solid fraction lambda_c = sum_p phi_pc and the spheres' rigid-body
-///     velocity v + w x (x_c - x_p) per cell;
+///     velocity v + w x (x_c - x_p) per cell, in the covered cells and in a band of UP_BAND
+///     cells beyond them (the nearest sphere's, for demIBFoam's sub-cell forcing);
 ///   exchange: lambda and Up to OpenFOAM, which imposes them after every fluid step.
 /// A sphere whose centre lies on a symmetry plane of the mesh (patch type symmetryPlane or
 /// symmetry) is cut by it: the mesh holds one half (or a quarter, on two planes), and its force
@@ -105,6 +106,12 @@ impl Resolved {
         (f, t)
     }
 }
+
+/// How far beyond a sphere's surface Up carries its rigid-body velocity, in cell sizes:
+/// demIBFoam's sub-cell forcing interpolates U - Up at points one and two cells off the
+/// surface, from the cells around them (cell-point interpolation: cells up to about 3.7
+/// cells off).
+const UP_BAND: f64 = 4.0;
 
 impl<'a> Coupling<'a> {
     /// resolved force: the force and torque on each sphere from the interval just solved
@@ -195,7 +202,8 @@ impl<'a> Coupling<'a> {
         sim.timers.add("coverage", t.elapsed());
     }
 
-    /// resolved fields: the solid fraction and the spheres' velocity per cell.
+    /// resolved fields: the solid fraction and the spheres' velocity per cell (covered cells,
+    /// and the nearest sphere's in a band of UP_BAND cells around it).
     pub(super) fn resolved_fields(&mut self, sim: &mut Simulation) {
         let t = Instant::now();
         let n = self.link.handshake.n_cells();
@@ -204,7 +212,7 @@ impl<'a> Coupling<'a> {
         r.up.clear();
         r.up.extend(
             r.cov
-                .particle_velocity(&r.spheres, &self.link.mesh)
+                .particle_velocity_band(&r.spheres, &self.link.mesh, UP_BAND)
                 .iter()
                 .map(|u| [u[0], u[1], u[2]]),
         );

@@ -223,6 +223,62 @@ impl Coverage {
         u
     }
 
+    /// `particle_velocity`, and beyond the covered cells the rigid-body velocity of the nearest
+    /// sphere (smallest |x_c - x_p| - r) in the cells whose centre lies within `band` cell sizes
+    /// (V_c^(1/3)) of its surface. demIBFoam's sub-cell forcing takes the fluid's velocity
+    /// relative to the sphere, U - Up, at a point about a cell off the surface: Up must be the
+    /// sphere's motion there too, not zero. Cells reached by a flood across faces from the
+    /// covered ones.
+    pub fn particle_velocity_band(
+        &self,
+        spheres: &[Sphere],
+        mesh: &FluidMesh,
+        band: f64,
+    ) -> Vec<Vector3<f64>> {
+        let mut u = self.particle_velocity(spheres, mesh);
+        let n = mesh.n_cells();
+        let xc = mesh.cell_centres();
+        let vol = mesh.cell_volumes();
+        let mut covered = vec![false; n];
+        for &c in &self.cells {
+            covered[c as usize] = true;
+        }
+        // the surface distance of the sphere whose velocity a band cell has so far
+        let mut best = vec![f64::INFINITY; n];
+        let mut seen = vec![usize::MAX; n];
+        let mut stack = Vec::new();
+        for (p, s) in spheres.iter().enumerate() {
+            let (cells, _) = self.of(p);
+            stack.clear();
+            for &c in cells {
+                seen[c as usize] = p;
+                stack.push(c);
+            }
+            while let Some(c) = stack.pop() {
+                for &f in mesh.cell_faces(c as usize) {
+                    let Some(nb) = mesh.other_cell(f as usize, c) else {
+                        continue;
+                    };
+                    let k = nb as usize;
+                    if seen[k] == p || covered[k] {
+                        continue;
+                    }
+                    seen[k] = p;
+                    let d = (xc[k] - s.x).norm() - s.r;
+                    if d > band * vol[k].cbrt() {
+                        continue;
+                    }
+                    if d < best[k] {
+                        best[k] = d;
+                        u[k] = s.v + s.w.cross(&(xc[k] - s.x));
+                    }
+                    stack.push(nb);
+                }
+            }
+        }
+        u
+    }
+
     /// F_p = sum_c phi_pc V_c f_c and T_p = sum_c phi_pc V_c (x_c - x_p) x f_c for a force
     /// density field f (N/m^3, per cell), e.g. -grad p + div(tau) from the fluid side.
     pub fn integrate(
