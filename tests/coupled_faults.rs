@@ -210,7 +210,11 @@ fn dem_gives_up_on_a_partner_that_never_starts_by_the_case_limit() {
     assert_ended_fast(
         &r,
         3.0 + 5.0,
-        &["DEM side", "never started MPI", "couplingProperties linkStartTimeout"],
+        &[
+            "DEM side",
+            "never started MPI",
+            "couplingProperties linkStartTimeout",
+        ],
     );
     assert!(s > 3.0, "ended {s} s after the start, before the 3 s limit");
     println!("figure: coupled_faults/dem_partner_never_starts_case_limit_seconds = {s:.2} s; reference 3 s (couplingProperties linkStartTimeout); tolerance +5 s; pass");
@@ -417,7 +421,10 @@ fn signal_to_one_side(sig: &str, who: &str, needle: &str) -> f64 {
         r.log
     );
     let (_, t_last) = monitor_intact(&case);
-    assert!(t_last < t + 1e-9, "monitor at {t_last} past the stop at {t}");
+    assert!(
+        t_last < t + 1e-9,
+        "monitor at {t_last} past the stop at {t}"
+    );
     s
 }
 
@@ -466,7 +473,10 @@ fn await_lines(n: usize) -> String {
 
 /// The wall time of an interval the DEM reported at the signal ("an interval took X s").
 fn reported_interval(log: &str) -> f64 {
-    let i = log.find("an interval took ").expect("no interval in the signal message") + 17;
+    let i = log
+        .find("an interval took ")
+        .expect("no interval in the signal message")
+        + 17;
     log[i..].split_whitespace().next().unwrap().parse().unwrap()
 }
 
@@ -488,22 +498,35 @@ fn sigint_to_mpirun_with_an_interval_longer_than_its_grace() {
     );
     let r = sh(&case, &script);
     let w = reported_interval(&r.log);
-    assert!(w < 10.0, "an interval of {w} s, not shorter than the raised grace:\n{}", r.log);
+    assert!(
+        w < 10.0,
+        "an interval of {w} s, not shorter than the raised grace:\n{}",
+        r.log
+    );
     // mpirun: SIGCONT, the grace, SIGTERM, the grace, SIGKILL, whether or not the job ended
     let within = 2.0 * 10.0 + 5.0;
     let s = assert_ended_fast(
         &r,
         within,
-        &["coupled: got SIGTERM", "coupled: stopped by SIGTERM", "finished coupled run"],
+        &[
+            "coupled: got SIGTERM",
+            "coupled: stopped by SIGTERM",
+            "finished coupled run",
+        ],
     );
     let t = last_restart_loads(&case);
     assert!(
-        case.join(format!("{}", (t * 1e6).round() / 1e6)).join("U").is_file(),
+        case.join(format!("{}", (t * 1e6).round() / 1e6))
+            .join("U")
+            .is_file(),
         "no OpenFOAM fields at the restart's t = {t}:\n{}",
         r.log
     );
     let (_, t_last) = monitor_intact(&case);
-    assert!(t_last < t + 1e-9, "monitor at {t_last} past the stop at {t}");
+    assert!(
+        t_last < t + 1e-9,
+        "monitor at {t_last} past the stop at {t}"
+    );
     println!("figure: coupled_faults/sigint_mpirun_grace10_seconds = {s:.2} s (intervals of {w:.2} s, clean stop, restart at OpenFOAM's time); reference 20 s (twice mpirun's raised grace of 10 s); tolerance +5 s; pass");
 
     let case = slow_case("slowkill");

@@ -89,18 +89,54 @@ fn variants() -> Vec<Variant> {
     }
     let js = "DEM/dem.json";
     for (field, from, to) in [
-        ("coupling_time", "\"coupling_time\": 1e-4", "\"coupling_time\": 2e-4"),
-        ("coupling_time", "\"coupling_time\": 1e-4", "\"coupling_time\": 0"),
-        ("coupling_time", "\"coupling_time\": 1e-4", "\"coupling_time\": -1e-4"),
+        (
+            "coupling_time",
+            "\"coupling_time\": 1e-4",
+            "\"coupling_time\": 2e-4",
+        ),
+        (
+            "coupling_time",
+            "\"coupling_time\": 1e-4",
+            "\"coupling_time\": 0",
+        ),
+        (
+            "coupling_time",
+            "\"coupling_time\": 1e-4",
+            "\"coupling_time\": -1e-4",
+        ),
         ("coupling_time", "\"coupling_time\": 1e-4,", ""),
-        ("coupling_time", "\"coupling_time\": 1e-4", "\"coupling_time\": 3e-5"),
+        (
+            "coupling_time",
+            "\"coupling_time\": 1e-4",
+            "\"coupling_time\": 3e-5",
+        ),
         ("model", "\"model\": \"centre\"", "\"model\": \"nowhere\""),
-        ("alpha_min", "\"model\": \"centre\"", "\"model\": \"centre\", \"alpha_min\": 1.5"),
-        ("alpha_min", "\"model\": \"centre\"", "\"model\": \"centre\", \"alpha_min\": -0.1"),
+        (
+            "alpha_min",
+            "\"model\": \"centre\"",
+            "\"model\": \"centre\", \"alpha_min\": 1.5",
+        ),
+        (
+            "alpha_min",
+            "\"model\": \"centre\"",
+            "\"model\": \"centre\", \"alpha_min\": -0.1",
+        ),
         ("model", "\"model\": \"centre\"", "\"model\": \"divided\""),
-        ("model_type", "\"model_type\": \"A\"", "\"model_type\": \"C\""),
-        ("model_type", "\"model_type\": \"A\"", "\"model_type\": \"B\""),
-        ("model", "{ \"model\": \"DiFelice\" }", "{ \"model\": \"NoSuchDrag\" }"),
+        (
+            "model_type",
+            "\"model_type\": \"A\"",
+            "\"model_type\": \"C\"",
+        ),
+        (
+            "model_type",
+            "\"model_type\": \"A\"",
+            "\"model_type\": \"B\"",
+        ),
+        (
+            "model",
+            "{ \"model\": \"DiFelice\" }",
+            "{ \"model\": \"NoSuchDrag\" }",
+        ),
         ("forces", "\"forces\": [", "\"forces\": 3, \"unused\": ["),
         ("end_time", "\"end_time\": 0.002", "\"end_time\": 0.003"),
         ("dt|coupling_time", "\"dt\": 1e-5", "\"dt\": 3e-5"),
@@ -139,8 +175,18 @@ fn variants() -> Vec<Variant> {
     }
     // legitimate changes, which must pass check and run cleanly
     let legit: [(&str, Vec<(&'static str, &'static str, &'static str)>); 5] = [
-        ("linkTimeout 30", vec![(cp, "model           A;", "model           A;\nlinkTimeout 30;")]),
-        ("voidage divided", vec![(js, "\"model\": \"centre\"", "\"model\": \"divided\"")]),
+        (
+            "linkTimeout 30",
+            vec![(
+                cp,
+                "model           A;",
+                "model           A;\nlinkTimeout 30;",
+            )],
+        ),
+        (
+            "voidage divided",
+            vec![(js, "\"model\": \"centre\"", "\"model\": \"divided\"")],
+        ),
         (
             "couplingTime 2e-4 on both sides",
             vec![
@@ -155,7 +201,14 @@ fn variants() -> Vec<Variant> {
                 (js, "\"end_time\": 0.002", "\"end_time\": 0.0015"),
             ],
         ),
-        ("writeInterval 5", vec![("system/controlDict", "writeInterval 10;", "writeInterval 5;")]),
+        (
+            "writeInterval 5",
+            vec![(
+                "system/controlDict",
+                "writeInterval 10;",
+                "writeInterval 5;",
+            )],
+        ),
     ];
     for (what, also) in legit {
         v.push(Variant {
@@ -193,8 +246,8 @@ fn variants() -> Vec<Variant> {
 /// patches no longer match it) and one of its field's names.
 fn names_file_and_field(log: &str, var: &Variant) -> bool {
     let name = Path::new(var.file).file_name().unwrap().to_str().unwrap();
-    let file = log.contains(name)
-        || (name == "boundary" && (log.contains("0/p") || log.contains("0/U")));
+    let file =
+        log.contains(name) || (name == "boundary" && (log.contains("0/p") || log.contains("0/U")));
     file && var.field.split('|').any(|f| log.contains(f))
 }
 
@@ -256,7 +309,10 @@ fn mutated_coupled_cases_fail_clearly_or_run_cleanly() {
             continue;
         }
         if var.legit && !c.ok {
-            problems.push(format!("{label}: check refused a legitimate change:\n{}", c.log));
+            problems.push(format!(
+                "{label}: check refused a legitimate change:\n{}",
+                c.log
+            ));
             continue;
         }
         if !c.ok {
@@ -280,7 +336,10 @@ fn mutated_coupled_cases_fail_clearly_or_run_cleanly() {
         } else if r.log.contains("panicked") {
             problems.push(format!("{label}: the coupled run panicked:\n{}", r.log));
         } else if var.legit && !r.ok {
-            problems.push(format!("{label}: the run of a legitimate change failed:\n{}", r.log));
+            problems.push(format!(
+                "{label}: the run of a legitimate change failed:\n{}",
+                r.log
+            ));
         } else if !r.ok {
             if !names_file_and_field(&r.log, &var) {
                 problems.push(format!(

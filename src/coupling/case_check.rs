@@ -289,7 +289,9 @@ fn check_openfoam_entries(
         let of = match m.as_str() {
             "unresolved" => crate::coupling::resolved::CouplingMode::Unresolved,
             "resolved" => crate::coupling::resolved::CouplingMode::Resolved,
-            _ => bail!("{f}: mode {m}: expected unresolved (demPimpleFoam) or resolved (demIBFoam)"),
+            _ => {
+                bail!("{f}: mode {m}: expected unresolved (demPimpleFoam) or resolved (demIBFoam)")
+            }
         };
         if of != spec.mode {
             bail!(
@@ -298,7 +300,9 @@ fn check_openfoam_entries(
             );
         }
     }
-    const SWITCH: [&str; 10] = ["on", "off", "yes", "no", "true", "false", "y", "n", "t", "f"];
+    const SWITCH: [&str; 10] = [
+        "on", "off", "yes", "no", "true", "false", "y", "n", "t", "f",
+    ];
     for key in [
         "ddtAlpha",
         "explicitSource",
@@ -317,7 +321,10 @@ fn check_openfoam_entries(
     if let Ok(text) = std::fs::read_to_string(&control) {
         if let Some(v) = top_level_entries(&text).get("writeInterval") {
             if !v.parse::<f64>().is_ok_and(|x| x > 0.0 && x.is_finite()) {
-                bail!("{}: writeInterval {v}: expected a positive number", control.display());
+                bail!(
+                    "{}: writeInterval {v}: expected a positive number",
+                    control.display()
+                );
             }
         }
     }
@@ -327,8 +334,14 @@ fn check_openfoam_entries(
         let text = strip_comments(&text);
         let mut rest = text.as_str();
         while let Some(open) = rest.find('{') {
-            let name = rest[..open].split_whitespace().last().unwrap_or("").to_string();
-            let Some(close) = rest[open..].find('}') else { break };
+            let name = rest[..open]
+                .split_whitespace()
+                .last()
+                .unwrap_or("")
+                .to_string();
+            let Some(close) = rest[open..].find('}') else {
+                break;
+            };
             let body = &rest[open + 1..open + close];
             let typ = body
                 .split(';')

@@ -145,7 +145,10 @@ mod tests {
         assert!(!quick.contains("odls_base_sigkill_timeout"), "{quick}");
         n.interval(3.0);
         let slow = n.at_signal(2, 7);
-        assert!(slow.contains("got SIGINT") && slow.contains("kills the job 1 s"), "{slow}");
+        assert!(
+            slow.contains("got SIGINT") && slow.contains("kills the job 1 s"),
+            "{slow}"
+        );
         let w = StopNotice::slow_interval(3.0, 1.0, 7);
         assert!(
             w.contains("kill -INT 7") && w.contains("--mca odls_base_sigkill_timeout 12"),
