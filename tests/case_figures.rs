@@ -98,11 +98,16 @@ fn study_records_error_cost_and_checks_verdict() {
         let steps: f64 = r[col("particle_steps")].parse().unwrap();
         assert!(steps > 0.0, "a run did not run: {r:?}");
         let check = &r[col("check")];
-        // foamdem check: refuses dt > 0.5 T_R, warns above 0.2 T_R (README, time step)
+        let softening: f64 = r[col("softening")].parse().unwrap();
+        // foamdem check: refuses dt > 0.5 T_R, warns above 0.2 T_R (README, time step); warns
+        // when the peak overlap at the impact speed passes 1 % of the radius (README, softening:
+        // Young's modulus 1000x softer gives about 1000^(2/5) = 16x the stiff material's overlap)
         if dt > 0.5 {
             assert_eq!(check, "refused", "{r:?}");
-        } else if dt < 0.1 {
+        } else if dt < 0.1 && softening == 1.0 {
             assert_eq!(check, "passed", "{r:?}");
+        } else if softening == 1000.0 {
+            assert_eq!(check, "warned", "{r:?}");
         }
         if r[col("is_default")] == "True" {
             let err: f64 = r[col("error")].parse().unwrap();
