@@ -571,10 +571,10 @@ pub fn coupled(
             let (h_min, h_med) = (h[0], h[h.len() / 2]);
             h_smallest = Some(h_min);
             let r = h_min / d;
-            let (voidage, alt) = match spec.voidage {
-                VoidageModel::Centre { .. } => ("centre", "divided"),
-                VoidageModel::Divided { .. } => ("divided", "bigParticle"),
-                _ => ("other", ""),
+            let voidage = spec.voidage.name();
+            let alt = match spec.voidage {
+                VoidageModel::Centre { .. } => "divided",
+                _ => "bigParticle",
             };
             let (level, text) = if r < 1.0 {
                 (
