@@ -134,6 +134,40 @@ impl CartesianGrid {
         (c != NONE).then_some(c)
     }
 
+    /// The cell at grid offset `d` from cell `c`, the index wrapped modulo the grid's size along
+    /// the axes flagged in `wrap` (periodic axes of a grid that spans the periodic box): across a
+    /// periodic face the neighbour is the cell at the other end. None beyond the mesh along the
+    /// other axes. With `wrap` all false this is [`neighbour`](Self::neighbour).
+    #[inline]
+    pub fn neighbour_wrapped(&self, c: u32, d: [i32; 3], wrap: [bool; 3]) -> Option<u32> {
+        let dims = self.dims();
+        let p0 = self.ijk[c as usize];
+        let mut p = [0u32; 3];
+        for a in 0..3 {
+            let mut q = p0[a] as i64 + d[a] as i64;
+            if wrap[a] {
+                q = q.rem_euclid(dims[a] as i64);
+            }
+            if q < 0 || q >= dims[a] as i64 {
+                return None;
+            }
+            p[a] = q as u32;
+        }
+        let c = self.cell_at[Self::flat(&dims, p)];
+        (c != NONE).then_some(c)
+    }
+
+    /// Which axes of `periodic` the grid spans end to end: its first and last face coordinates
+    /// on the box's bounds `min`, `max` (to 1e-9 of the box). Only there does a point beyond the
+    /// last cell wrap into the first.
+    pub fn spans(&self, min: &Vector3<f64>, max: &Vector3<f64>, periodic: [bool; 3]) -> [bool; 3] {
+        std::array::from_fn(|a| {
+            let e = &self.edges[a];
+            let tol = 1e-9 * (max[a] - min[a]).abs();
+            periodic[a] && (e[0] - min[a]).abs() <= tol && (e[e.len() - 1] - max[a]).abs() <= tol
+        })
+    }
+
     /// Bounds of cell c along axis a.
     #[inline]
     pub fn bounds(&self, c: u32, a: usize) -> (f64, f64) {
@@ -149,7 +183,9 @@ impl CartesianGrid {
 /// first, then the neighbours in the order their first point appears; returns the points
 /// inside the mesh, or None (nothing appended) when no face of the centre cell comes within
 /// `reach` r of the centre, as `Locator::near_face_planes` decides: then every point is in the
-/// centre cell. Needs `reach` r below every cell width (the caller checks).
+/// centre cell. Needs `reach` r below every cell width (the caller checks). Along the axes
+/// flagged in `wrap` (periodic, the grid spanning the box: [`CartesianGrid::spans`]) a point
+/// beyond the mesh's last face lands in the cell at the other end (issue 11).
 #[allow(clippy::too_many_arguments)]
 pub fn bin_samples(
     grid: &CartesianGrid,
@@ -159,6 +195,7 @@ pub fn bin_samples(
     x: &Vector3<f64>,
     r: f64,
     centre: u32,
+    wrap: [bool; 3],
     cells: &mut Vec<u32>,
     counts: &mut Vec<f64>,
 ) -> Option<usize> {
@@ -244,6 +281,7 @@ pub fn bin_samples(
         j0 += m;
     }
     let mut inside = 0;
+    let start = cells.len();
     if bin_count[13] > 0 {
         cells.push(centre);
         counts.push(bin_count[13] as f64);
@@ -252,9 +290,15 @@ pub fn bin_samples(
     for &b in &order[..n_order] {
         let b = b as i32;
         let d = [b % 3 - 1, (b / 3) % 3 - 1, b / 9 - 1];
-        if let Some(c) = grid.neighbour(centre, d) {
-            cells.push(c);
-            counts.push(bin_count[b as usize] as f64);
+        if let Some(c) = grid.neighbour_wrapped(centre, d, wrap) {
+            // (wrapped round a short periodic axis, two bins may share a cell: add them up)
+            match cells[start..].iter().position(|&e| e == c) {
+                Some(k) => counts[start + k] += bin_count[b as usize] as f64,
+                None => {
+                    cells.push(c);
+                    counts.push(bin_count[b as usize] as f64);
+                }
+            }
             inside += bin_count[b as usize] as usize;
         }
     }

@@ -24,6 +24,9 @@
 //! bounds A_a, B_a (walls, inlet, outlet): the part of the kernel beyond a bound is folded back
 //! inside, so sum_c w_pc = 1 and a uniform particle density gives a uniform alpha up to the
 //! walls (b must be below the mesh's width along every axis, so one image per side suffices).
+//! Along a periodic axis (the mesh spanning the periodic box, issue 11) the images are x -+ L
+//! instead, unmirrored: the part of the tent beyond a periodic face lands in the cells at the
+//! other end, as it would across an interior face.
 //! Then, as for every model, Vp_c = sum_p w_pc V_p, alpha_c = 1 - Vp_c / V_c, the fluid at the
 //! particle alpha_p = sum_c w_pc alpha_c and u_p = sum_c w_pc alpha_c U_c / alpha_p (the
 //! superficial gather of `trilinear::TrilinearSampler`), and the drag's reaction D_c =
@@ -66,14 +69,42 @@ pub fn axis_weight(x: f64, lo: f64, hi: f64, a: f64, z: f64, b: f64) -> f64 {
     part(x) + part(2.0 * a - x) + part(2.0 * z - x)
 }
 
+/// The 1-D weights along a periodic axis of length L = z - a (the grid spanning it): the tent
+/// of x and of its images x -+ L, no mirror, each cell [lo, hi] getting
+/// sum_images G(hi - x') - G(lo - x'). Appends (index of the cell along the axis, weight).
+fn periodic_axis(e: &[f64], x: f64, b: f64, list: &mut Vec<(usize, f64)>) {
+    let (first, last) = (e[0], e[e.len() - 1]);
+    let l = last - first;
+    for image in [x, x - l, x + l] {
+        // only the part of this image's tent within [first, last]
+        if image + b <= first || image - b >= last {
+            continue;
+        }
+        let i_lo = e.partition_point(|&f| f <= image - b).saturating_sub(1);
+        let i_hi = e.partition_point(|&f| f < image + b).min(e.len() - 1);
+        for i in i_lo..i_hi {
+            let wt = tent_integral(e[i + 1] - image, b) - tent_integral(e[i] - image, b);
+            if wt > 0.0 {
+                match list.iter().position(|&(j, _)| j == i) {
+                    Some(k) => list[k].1 += wt,
+                    None => list.push((i, wt)),
+                }
+            }
+        }
+    }
+}
+
 /// Appends the (cell, weight) entries of a particle at `x` whose centre is in cell `c`, for a
 /// tent of half-width `b` [m]: the cells within b of x along every axis, weights summing to 1 (a
-/// cell missing from the grid gives its weight to `c`).
+/// cell missing from the grid gives its weight to `c`). Along the axes flagged in `wrap`
+/// (periodic, the grid spanning the box) the part of the tent beyond a bound goes to the cells
+/// at the other end (the periodic image of x) instead of being mirrored back (issue 11).
 pub fn weights(
     grid: &CartesianGrid,
     x: &Vector3<f64>,
     c: u32,
     b: f64,
+    wrap: [bool; 3],
     cells: &mut Vec<u32>,
     w: &mut Vec<f64>,
 ) {
@@ -85,6 +116,12 @@ pub fn weights(
         let (lo, _) = grid.bounds(c, a);
         // c's index along a: its lower face in the sorted edges
         let i0 = e.partition_point(|&f| f < lo - 1e-12 * (last - first));
+        if wrap[a] {
+            let mut idx = Vec::new();
+            periodic_axis(e, x[a], b, &mut idx);
+            list.extend(idx.iter().map(|&(i, wt)| (i as i32 - i0 as i32, wt)));
+            continue;
+        }
         let i_lo = e.partition_point(|&f| f <= x[a] - b).saturating_sub(1);
         let i_hi = e.partition_point(|&f| f < x[a] + b).min(e.len() - 1);
         for i in i_lo..i_hi {

@@ -23,7 +23,9 @@
 //!
 //! Beyond the outermost centre (the half cell next to a wall, inlet or outlet) the weight stays
 //! with the outermost cell (s_a clamped to 0 or 1): sum_p w_pc over a uniform particle density is
-//! then the same for every cell, so a uniform bed gives a uniform alpha up to the walls.
+//! then the same for every cell, so a uniform bed gives a uniform alpha up to the walls. Across a
+//! periodic face (the mesh spanning the periodic box, issue 11) the neighbour is the cell at the
+//! other end, at its periodic image, so nothing is clamped there.
 //!
 //! Why: with the cell weights of `divided` the fluid a particle sees, its fraction and the
 //! pressure-gradient force jump when its centre crosses a face, and a cell's alpha jumps as its
@@ -41,11 +43,15 @@ use crate::coupling::weights::CellWeights;
 use nalgebra::Vector3;
 
 /// Appends the (cell, weight) entries of a particle at `x` whose centre is in cell `c`: up to 8
-/// cells, weights summing to 1 (a cell missing from the grid gives its weight to `c`).
+/// cells, weights summing to 1 (a cell missing from the grid gives its weight to `c`). Along the
+/// axes flagged in `wrap` (periodic, the grid spanning the box) the neighbour beyond the last
+/// centre is the first cell at the other end, its centre taken one half-width of each cell
+/// away (the periodic image), so no weight is clamped there (issue 11).
 pub fn weights(
     grid: &CartesianGrid,
     x: &Vector3<f64>,
     c: u32,
+    wrap: [bool; 3],
     cells: &mut Vec<u32>,
     w: &mut Vec<f64>,
 ) {
@@ -58,9 +64,19 @@ pub fn weights(
         let d = if x[a] >= centre { 1 } else { -1 };
         let mut d_ = [0i32; 3];
         d_[a] = d;
-        if let Some(nb) = grid.neighbour(c, d_) {
+        let nb = grid.neighbour(c, d_).map(|nb| (nb, false)).or_else(|| {
+            grid.neighbour_wrapped(c, d_, wrap)
+                .filter(|&nb| nb != c)
+                .map(|nb| (nb, true))
+        });
+        if let Some((nb, wrapped)) = nb {
             let (nlo, nhi) = grid.bounds(nb, a);
-            let nc = 0.5 * (nlo + nhi);
+            // the image of a wrapped neighbour's centre, next to c
+            let nc = if wrapped {
+                centre + d as f64 * 0.5 * ((hi - lo) + (nhi - nlo))
+            } else {
+                0.5 * (nlo + nhi)
+            };
             off[a] = d;
             s[a] = ((x[a] - centre) / (nc - centre)).clamp(0.0, 1.0);
         }
@@ -88,7 +104,7 @@ pub fn weights(
             continue;
         }
         // a cell missing from the grid: its weight stays with c
-        if let Some(nb) = grid.neighbour(c, d) {
+        if let Some(nb) = grid.neighbour_wrapped(c, d, wrap) {
             cells.push(nb);
             w.push(wt);
         }

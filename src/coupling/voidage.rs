@@ -21,6 +21,13 @@
 //! rounding). Sample points outside the fluid mesh give their share to the particle's other
 //! points (weights renormalised over the points inside), so no volume is lost at walls; a particle
 //! whose centre is outside is not mapped and its volume is reported as outside.
+//!
+//! Periodic cases ([`Voidage::set_periodic`], the DEM domain's periodic axes, whose faces the
+//! fluid mesh's cyclic patches span): a sample point beyond a periodic face is located through
+//! its image x -+ L (`divided`, `bigParticle`, on the general and the Cartesian path), and the
+//! `trilinear` and `kernel` weights continue across the face into the cells at the other end,
+//! so a particle straddling the face puts its volume on both sides (issue 11). Without periodic
+//! axes nothing changes.
 
 use crate::coupling::cartesian::{bin_samples, CartesianGrid};
 use crate::coupling::locate::{FacePlane, Locator};
@@ -249,6 +256,42 @@ pub struct Voidage {
     grid: Option<(Arc<FluidMesh>, Option<CartesianGrid>)>,
     /// Whether to use the grid when there is one (the general path otherwise).
     use_grid: bool,
+    /// The periodic box: per axis Some((min, length)) when periodic.
+    periodic: [Option<(f64, f64)>; 3],
+}
+
+/// The image of point `p` wrapped into the periodic box along its periodic axes, None when no
+/// coordinate moved (then `p` itself is outside the mesh for another reason).
+#[inline]
+fn periodic_image(periodic: &[Option<(f64, f64)>; 3], p: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let mut q = *p;
+    let mut moved = false;
+    for a in 0..3 {
+        if let Some((min, l)) = periodic[a] {
+            if q[a] < min {
+                q[a] += l;
+                moved = true;
+            } else if q[a] > min + l {
+                q[a] -= l;
+                moved = true;
+            }
+        }
+    }
+    moved.then_some(q)
+}
+
+/// Locates `p` from `start`; a point outside the mesh is then located through its periodic
+/// image (a search without a start: the image is at the other end of the mesh).
+#[inline]
+fn locate_wrapped(
+    locator: &Locator,
+    periodic: &[Option<(f64, f64)>; 3],
+    p: &Vector3<f64>,
+    start: Option<u32>,
+) -> Option<u32> {
+    locator
+        .locate(p, start)
+        .or_else(|| periodic_image(periodic, p).and_then(|q| locator.locate(&q, None)))
 }
 
 impl Voidage {
@@ -280,7 +323,17 @@ impl Voidage {
             chunks: Vec::new(),
             grid: None,
             use_grid: true,
+            periodic: [None; 3],
         })
+    }
+
+    /// Makes the box [min, max] periodic along the axes flagged (the DEM domain's `periodic`;
+    /// the fluid mesh's cyclic patches must span the same box): sample points and weights beyond
+    /// a periodic face go to the cells at the other end. On a Cartesian mesh the weights wrap
+    /// only along the axes the mesh spans end to end (elsewhere a sample point is still located
+    /// through its image).
+    pub fn set_periodic(&mut self, min: &Vector3<f64>, max: &Vector3<f64>, periodic: [bool; 3]) {
+        self.periodic = std::array::from_fn(|a| periodic[a].then_some((min[a], max[a] - min[a])));
     }
 
     /// Whether a Cartesian mesh's sample points are binned by the grid (default) or located
@@ -419,6 +472,18 @@ impl Voidage {
             }
         }
         let (samples, soa, reach) = (&self.samples, &self.soa, self.reach);
+        let periodic = &self.periodic;
+        // the grid's axes that wrap: periodic and spanned by the grid end to end
+        let wrap = match (tri_grid, periodic.iter().any(Option::is_some)) {
+            (Some(g), true) => {
+                let lo = Vector3::from_fn(|a, _| periodic[a].map_or(0.0, |p| p.0));
+                let hi = Vector3::from_fn(|a, _| periodic[a].map_or(0.0, |p| p.0 + p.1));
+                g.spans(&lo, &hi, periodic.map(|p| p.is_some()))
+            }
+            _ => [false; 3],
+        };
+        // the binned path only when it wraps every periodic axis (else points are located)
+        let grid = grid.filter(|_| (0..3).all(|a| periodic[a].is_none() || wrap[a]));
         self.chunks[..n_chunks]
             .par_iter_mut()
             .enumerate()
@@ -438,6 +503,7 @@ impl Voidage {
                                 &positions[i],
                                 c,
                                 b,
+                                wrap,
                                 &mut buf.cells,
                                 &mut buf.weights,
                             );
@@ -446,6 +512,7 @@ impl Voidage {
                                 g,
                                 &positions[i],
                                 c,
+                                wrap,
                                 &mut buf.cells,
                                 &mut buf.weights,
                             );
@@ -464,6 +531,7 @@ impl Voidage {
                                         x,
                                         r,
                                         c,
+                                        wrap,
                                         buf,
                                         samples.len(),
                                     )
@@ -477,6 +545,7 @@ impl Voidage {
                                         x,
                                         r,
                                         c,
+                                        periodic,
                                         buf,
                                     )
                                 }
@@ -561,7 +630,10 @@ pub fn fluid_fraction(vp: f64, v_cell: f64) -> f64 {
 /// located by a walk from the cell across one of those faces, and the cell found (when also
 /// simple) gets its own list of near planes, so later points of the same set are checked
 /// against a few planes instead of walked. Every point is still tested exactly: a point that
-/// fails the check of its set's cell falls back to the walk.
+/// fails the check of its set's cell falls back to the walk. A point outside the mesh is
+/// located through its periodic image (`periodic`, none: no image), and the set of such a point
+/// is not checked by planes (each of its points is located, through its image).
+#[allow(clippy::too_many_arguments)]
 fn sample_weights(
     locator: &Locator,
     samples: &[Vector3<f64>],
@@ -570,6 +642,7 @@ fn sample_weights(
     x: &Vector3<f64>,
     r: f64,
     centre_cell: u32,
+    periodic: &[Option<(f64, f64)>; 3],
     buf: &mut ChunkBuf,
 ) -> usize {
     let start = buf.cells.len();
@@ -637,7 +710,11 @@ fn sample_weights(
                                     t = locator.near_face_planes(c, x, reach, &mut extra);
                                 }
                                 None => {
-                                    cell = u32::MAX;
+                                    // through its periodic image, if any; the set's later
+                                    // points are each located (no planes: t None)
+                                    cell = periodic_image(periodic, &(x + o))
+                                        .and_then(|q| locator.locate(&q, None))
+                                        .unwrap_or(u32::MAX);
                                     t = None;
                                     extra.clear();
                                 }
@@ -674,7 +751,7 @@ fn sample_weights(
                 } else {
                     // not where its set's first point was (a general mesh): walk
                     let from = across(planes[mask.trailing_zeros() as usize].face);
-                    if let Some(c) = locator.locate(&(x + o), Some(from)) {
+                    if let Some(c) = locate_wrapped(locator, periodic, &(x + o), Some(from)) {
                         inside += 1;
                         add_count(&mut buf.cells, &mut buf.weights, start, c, 1);
                     }
@@ -703,9 +780,11 @@ fn sample_weights(
                 let cell = match tol {
                     Some(tol) => match planes.iter().find(|p| p.dist + o.dot(&p.normal) > tol) {
                         None => Some(centre_cell),
-                        Some(p) => locator.locate(&(x + o), Some(across(p.face))),
+                        Some(p) => {
+                            locate_wrapped(locator, periodic, &(x + o), Some(across(p.face)))
+                        }
                     },
-                    None => locator.locate(&(x + o), Some(centre_cell)),
+                    None => locate_wrapped(locator, periodic, &(x + o), Some(centre_cell)),
                 };
                 if let Some(c) = cell {
                     inside += 1;
@@ -751,6 +830,7 @@ fn grid_weights(
     x: &Vector3<f64>,
     r: f64,
     centre_cell: u32,
+    wrap: [bool; 3],
     buf: &mut ChunkBuf,
     ns: usize,
 ) -> usize {
@@ -763,6 +843,7 @@ fn grid_weights(
         x,
         r,
         centre_cell,
+        wrap,
         &mut buf.cells,
         &mut buf.weights,
     ) {

@@ -373,8 +373,10 @@ impl<'a> Coupling<'a> {
             )?;
         }
         let locator = Locator::new(Arc::new(link.mesh.clone()));
-        let voidage = Voidage::new(&spec.voidage, n_cells)
+        let mut voidage = Voidage::new(&spec.voidage, n_cells)
             .with_context(|| format!("{file}: at `coupling.voidage`"))?;
+        // a particle straddling a periodic face shares its volume across it (issue 11)
+        voidage.set_periodic(&sim.domain.min, &sim.domain.max, sim.domain.periodic);
         let smoother = Smoother::from_case(&paths.case_dir, &link.mesh)?;
         let face_alpha = FaceAlphaSampler::from_case(&paths.case_dir, &link.mesh)?;
         anyhow::ensure!(
