@@ -14,7 +14,9 @@
 //!   mean: the lattice is invariant under a one-cell shift, so any dip or excess is the model's);
 //! - a random suspension and the same suspension shifted by half the box along x (wrapped): the
 //!   same volume cell by cell, two columns on (1e-12 of the mean per cell); the slab profile is
-//!   reported against its binomial noise.
+//!   reported against its binomial noise (a profile measure the old code also passes: its
+//!   excess at one face and dip at the other cancel for a uniform random suspension);
+//! - a periodic box the mesh does not span is noted (the driver warns with it).
 //!
 //! Today's code (no periodic box given to the voidage) keeps the part beyond the face on the
 //! near side: it fails all three.
@@ -349,4 +351,21 @@ fn a_random_suspension_is_invariant_under_a_periodic_shift() {
     }
     cleanup(&case);
     assert!(failed.is_empty(), "{}", failed.join("\n"));
+}
+
+/// A periodic box the mesh does not span is named (axis, both ranges); a matching one is not.
+#[test]
+fn a_mesh_not_spanning_the_periodic_box_is_noted() {
+    let mut v = Voidage::new(&VoidageModel::Divided { alpha_min: 0.1 }, 8).expect("model");
+    let (lo, hi) = (Vector3::zeros(), Vector3::new(L, L, L));
+    assert!(v.periodic_mismatch(&lo, &hi).is_empty(), "nothing periodic");
+    v.set_periodic(&lo, &hi, [true, false, true]);
+    assert!(v.periodic_mismatch(&lo, &hi).is_empty(), "the same box");
+    let notes = v.periodic_mismatch(&lo, &Vector3::new(L, L, 0.5 * L));
+    assert_eq!(notes.len(), 1, "{notes:?}");
+    assert!(
+        notes[0].contains("along z") && notes[0].contains("4e-3") && notes[0].contains("2e-3"),
+        "{}",
+        notes[0]
+    );
 }

@@ -336,6 +336,36 @@ impl Voidage {
         self.periodic = std::array::from_fn(|a| periodic[a].then_some((min[a], max[a] - min[a])));
     }
 
+    /// A note for each periodic axis along which the fluid mesh's bounds `mesh_min`, `mesh_max`
+    /// are not the periodic box's (to 1e-9 of its length): there a point beyond a periodic face
+    /// is placed by its image only where that lies in the mesh, and the Cartesian weights do not
+    /// wrap. Empty when they match (or nothing is periodic).
+    pub fn periodic_mismatch(
+        &self,
+        mesh_min: &Vector3<f64>,
+        mesh_max: &Vector3<f64>,
+    ) -> Vec<String> {
+        let mut notes = Vec::new();
+        for (a, p) in self.periodic.iter().enumerate() {
+            if let Some((min, l)) = *p {
+                let tol = 1e-9 * l;
+                if (mesh_min[a] - min).abs() > tol || (mesh_max[a] - (min + l)).abs() > tol {
+                    notes.push(format!(
+                        "the DEM domain is periodic along {} over [{min:e}, {:e}] m but the fluid \
+                         mesh spans [{:e}, {:e}] m: expected its cyclic patches on the domain's \
+                         faces (particles straddling a periodic face put their volume beyond it \
+                         only where the image lies in the mesh)",
+                        ["x", "y", "z"][a],
+                        min + l,
+                        mesh_min[a],
+                        mesh_max[a]
+                    ));
+                }
+            }
+        }
+        notes
+    }
+
     /// Whether a Cartesian mesh's sample points are binned by the grid (default) or located
     /// as on any mesh (the same cells and weights; for tests and comparison).
     pub fn set_use_grid(&mut self, on: bool) {

@@ -377,6 +377,10 @@ impl<'a> Coupling<'a> {
             .with_context(|| format!("{file}: at `coupling.voidage`"))?;
         // a particle straddling a periodic face shares its volume across it (issue 11)
         voidage.set_periodic(&sim.domain.min, &sim.domain.max, sim.domain.periodic);
+        let mb = link.mesh.bounds();
+        for note in voidage.periodic_mismatch(&mb.min, &mb.max) {
+            eprintln!("coupled: warning: {file}: {note}");
+        }
         let smoother = Smoother::from_case(&paths.case_dir, &link.mesh)?;
         let face_alpha = FaceAlphaSampler::from_case(&paths.case_dir, &link.mesh)?;
         anyhow::ensure!(
