@@ -156,18 +156,7 @@ fn verdict(ok: bool) -> &'static str {
     }
 }
 
-/// The tent's mass below t (half-width b), as `kernel_voidage` defines it.
-fn tent_integral(t: f64, b: f64) -> f64 {
-    if t <= -b {
-        0.0
-    } else if t <= 0.0 {
-        (t + b) * (t + b) / (2.0 * b * b)
-    } else if t < b {
-        1.0 - (b - t) * (b - t) / (2.0 * b * b)
-    } else {
-        1.0
-    }
-}
+use foamdem::coupling::kernel_voidage::tent_integral;
 
 /// A sphere r = 0.4 mm centred 0.1 mm inside the periodic face x = 0 (cell centre in y, z).
 #[test]

@@ -49,7 +49,7 @@ use nalgebra::Vector3;
 
 /// The tent's integral from -infinity to t, for a tent of half-width b (unit area).
 #[inline]
-fn tent_integral(t: f64, b: f64) -> f64 {
+pub fn tent_integral(t: f64, b: f64) -> f64 {
     if t <= -b {
         0.0
     } else if t <= 0.0 {

@@ -83,29 +83,7 @@ impl<'a> CellWeights<'a> {
 
     /// Checks the CSR structure against the particle and cell counts.
     pub fn check(&self, n_particles: usize, n_cells: usize) -> Result<()> {
-        ensure!(
-            self.offsets.len() == n_particles + 1,
-            "cell weights: offsets has {} entries, expected n_particles + 1 = {}",
-            self.offsets.len(),
-            n_particles + 1
-        );
-        ensure!(
-            self.offsets[0] == 0,
-            "cell weights: offsets[0] = {}, expected 0",
-            self.offsets[0]
-        );
-        ensure!(
-            self.cells.len() == self.weights.len(),
-            "cell weights: {} cells but {} weights, expected equal",
-            self.cells.len(),
-            self.weights.len()
-        );
-        ensure!(
-            self.offsets[n_particles] == self.cells.len(),
-            "cell weights: offsets[{n_particles}] = {}, expected cells.len() = {}",
-            self.offsets[n_particles],
-            self.cells.len()
-        );
+        self.check_shape(n_particles)?;
         for p in 0..n_particles {
             let (a, b) = (self.offsets[p], self.offsets[p + 1]);
             ensure!(
