@@ -316,6 +316,9 @@ fn check_openfoam_entries(
             }
         }
     }
+    // the link (and its timeouts) exist only in a build with MPI; a DEM-only build (bench-dem
+    // builds one) runs no coupled case
+    #[cfg(feature = "mpi")]
     crate::coupling::link::LinkTimeouts::from_case(case)?;
     let control = case.join("system").join("controlDict");
     if let Ok(text) = std::fs::read_to_string(&control) {
