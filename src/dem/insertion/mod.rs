@@ -227,6 +227,9 @@ pub struct Inserter {
     pub carry: f64,
     /// A stream has warned of its first miss (not saved: a resumed run warns again).
     pub warned: bool,
+    /// A stream's face geometry, built at its first interval (an STL face's triangles, area
+    /// table and rim are then not rebuilt every interval).
+    pub face: Option<stream::FaceGeom>,
 }
 
 impl Inserter {
@@ -266,6 +269,7 @@ impl Inserter {
                     missed_mass: 0.0,
                     carry: 0.0,
                     warned: false,
+                    face: None,
                 }
             })
             .collect()

@@ -112,18 +112,9 @@ impl Face {
         let full = case_dir.join(&*file);
         let mut soup = crate::io::stl::read_soup(&full)
             .map_err(|e| anyhow::anyhow!("at `{path}.file`: {e:#}"))?;
-        let r = rotate.unwrap_or(crate::dem::walls::mesh_wall::RotateSpec {
-            axis: [0.0, 0.0, 1.0],
-            angle: 0.0,
-        });
-        crate::io::stl::Placement {
-            scale: *scale,
-            axis: r.axis,
-            angle_deg: r.angle,
-            translation: translate.unwrap_or([0.0; 3]),
-        }
-        .apply(&mut soup)
-        .map_err(|e| anyhow::anyhow!("at `{path}`: {}: placement: {e}", full.display()))?;
+        crate::dem::walls::mesh_wall::placement(*scale, *rotate, *translate)
+            .apply(&mut soup)
+            .map_err(|e| anyhow::anyhow!("at `{path}`: {}: placement: {e}", full.display()))?;
         let picked: Vec<[V3; 3]> = match solid {
             None => soup.triangles.clone(),
             Some(name) => {
@@ -731,7 +722,10 @@ impl Inserter {
         if t + 0.5 * dt < self.next_time {
             return Ok(0);
         }
-        let face = FaceGeom::of(&s.face, &format!("insertion[{index}].face"))?;
+        let face = match self.face.take() {
+            Some(f) => f,
+            None => FaceGeom::of(&s.face, &format!("insertion[{index}].face"))?,
+        };
         let r_max = tpl.max_radius();
         let period = s.interval(&face, r_max, dt);
         let (lo, hi) = s.slab_bounds(&face, r_max, dt);
@@ -796,6 +790,7 @@ impl Inserter {
         if self.next_time >= s.end - 1e-12 * s.end.max(1.0) {
             self.done = true;
         }
+        self.face = Some(face);
         Ok(placed)
     }
 }

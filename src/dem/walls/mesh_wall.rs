@@ -164,19 +164,25 @@ fn one() -> f64 {
     1.0
 }
 
+/// The placement an STL file gets from the case's `scale`, `rotate` and `translate` (a mesh
+/// wall's, a stream's or an opening's STL face): no rotation and no translation by default.
+pub fn placement(scale: f64, rotate: Option<RotateSpec>, translate: Option<Vec3>) -> Placement {
+    let r = rotate.unwrap_or(RotateSpec {
+        axis: [0.0, 0.0, 1.0],
+        angle: 0.0,
+    });
+    Placement {
+        scale,
+        axis: r.axis,
+        angle_deg: r.angle,
+        translation: translate.unwrap_or([0.0; 3]),
+    }
+}
+
 impl MeshSpec {
     /// The placement of the file's vertices.
     pub fn placement(&self) -> Placement {
-        let r = self.rotate.unwrap_or(RotateSpec {
-            axis: [0.0, 0.0, 1.0],
-            angle: 0.0,
-        });
-        Placement {
-            scale: self.scale,
-            axis: r.axis,
-            angle_deg: r.angle,
-            translation: self.translate.unwrap_or([0.0; 3]),
-        }
+        placement(self.scale, self.rotate, self.translate)
     }
 
     /// The prescribed motion (validated).
