@@ -196,6 +196,28 @@ fn one_and_two_threads_give_identical_states() {
     assert!(state(&a) == state(&b), "1 and 2 threads differ");
 }
 
+/// The team's work compiled for AVX2 + FMA (`Team::run_avx2`, chosen at run time) gives the
+/// bits of the generic path: Hertz-Mindlin with rolling springs (EPSD) and walls, 2 threads.
+/// On a CPU without AVX2 + FMA both runs take the generic path (said on stderr).
+#[test]
+fn avx2_and_generic_kernels_give_identical_states() {
+    use foamdem::dem::team::{force_kernel_isa, Isa};
+    let json = settling_case(Some(2), 1500)
+        .replace(r#""contact": { "model": "hertzMindlin" }"#, r#""contact": { "model": "hertzMindlin" }, "rolling": { "model": "epsd", "damping_ratio": 0.3 }"#)
+        .replace("\"rolling_friction\": 0.0", "\"rolling_friction\": 0.1");
+    let mut a = sim_from(&json);
+    let mut b = sim_from(&json);
+    force_kernel_isa(Isa::Generic);
+    a.advance(20_000).unwrap();
+    let isa = force_kernel_isa(Isa::Avx2Fma);
+    if isa != Isa::Avx2Fma {
+        eprintln!("avx2_and_generic_kernels_give_identical_states: no AVX2 + FMA here, both generic");
+    }
+    b.advance(20_000).unwrap();
+    assert!(a.particles.len() > 1000, "{} particles", a.particles.len());
+    assert!(state(&a) == state(&b), "the AVX2 + FMA and generic kernels differ");
+}
+
 #[test]
 fn sharing_steps_on_fewer_threads_gives_the_same_state() {
     // a coupled run does each interval's first steps on one thread while OpenFOAM solves,

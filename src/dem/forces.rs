@@ -13,7 +13,8 @@ use crate::dem::integration::{verlet_one, Drag, ImplicitDrag, CHUNK};
 use crate::dem::materials::MaterialTable;
 use crate::dem::neighbours::{Domain, NeighbourList};
 use crate::dem::particles::{Particles, Prop, V3};
-use crate::dem::team::{share, share_equal, SpinBarrier};
+use crate::dem::materials::PairMaterial;
+use crate::dem::team::{share, share_equal, Isa, SpinBarrier};
 use crate::dem::walls::mesh::contact::{mesh_contacts, ContactScratch, MeshContact};
 use crate::dem::walls::mesh::hits::MeshHit;
 use crate::dem::walls::{ElementId, MeshShape, Shape, Wall, WallContacts};
@@ -175,9 +176,7 @@ pub(crate) fn all_forces<C: ContactLaw, R: RollingLaw>(
     after: After,
 ) -> ForceTimes {
     let n = p.len();
-    let dt = env.dt;
     let mats = env.mats;
-    let dom = env.dom;
     // step 1's work: chunks of particles with their wall contacts' springs
     let nw = env.walls.len();
     let has_mesh = env.walls.iter().any(|w| w.mesh().is_some());
@@ -185,7 +184,6 @@ pub(crate) fn all_forces<C: ContactLaw, R: RollingLaw>(
     let have_wc = wc.first.len() == n + 1;
     let roll_walls = R::HISTORY && wc.roll_on;
     // (first particle, its first wall contact, wall springs, wall rolling springs) of each chunk
-    type Chunk<'s> = Mutex<(usize, usize, &'s mut [V3], &'s mut [V3])>;
     let mut chunks: Vec<Chunk> = Vec::with_capacity(n_chunks);
     {
         let mut sh_rest = &mut wc.shear[..];
@@ -223,7 +221,7 @@ pub(crate) fn all_forces<C: ContactLaw, R: RollingLaw>(
     for s in 0..n_slabs {
         by_colour[nbr.slab_colour(s)].push(s);
     }
-    let mut jobs: Vec<Mutex<(&mut [V3], &mut [V3])>> = Vec::with_capacity(n_slabs);
+    let mut jobs: Vec<Job> = Vec::with_capacity(n_slabs);
     {
         let mut sh_rest = &mut nbr.shear[..];
         let mut roll_rest = &mut nbr.roll[..];
@@ -268,24 +266,270 @@ pub(crate) fn all_forces<C: ContactLaw, R: RollingLaw>(
         Shared::new(&mut p.v),
         Shared::new(&mut p.w),
     );
-    let (radius, mass, material) = (&p.radius, &p.mass, &p.material);
-    let (inv_mass, inv_inertia) = (&p.inv_mass, &p.inv_inertia);
+    // all particles of one material (most cases): their pair constants fetched once, not
+    // per contact (the scan is one compare per particle; the lookup about 10 instructions)
+    let single_pm = match p.material.first() {
+        Some(&m0) if p.material.iter().all(|&m| m == m0) => {
+            Some(mats.pair(m0 as usize, m0 as usize))
+        }
+        _ => None,
+    };
+    let (kicks, drift, lim2) = match after {
+        After::Nothing => (0, false, 0.0),
+        After::HalfKick => (1, false, 0.0),
+        After::KickDrift { lim2 } => (2, true, lim2),
+    };
+    // each colour's slabs shared out by their pair counts
+    let work_2: [Vec<u64>; 3] = std::array::from_fn(|c| {
+        let mut prefix = vec![0u64];
+        for &s in &by_colour[c] {
+            let pairs_s = first[slabs[s + 1] as usize] - first[slabs[s] as usize];
+            prefix.push(prefix.last().unwrap() + pairs_s as u64 + 1);
+        }
+        prefix
+    });
+    let team = Team {
+        env,
+        law,
+        roll,
+        ext,
+        ext_t,
+        ft,
+        xs,
+        vs,
+        ws,
+        radius: &p.radius,
+        mass: &p.mass,
+        material: &p.material,
+        inv_mass: &p.inv_mass,
+        inv_inertia: &p.inv_inertia,
+        drag,
+        impulses,
+        x0,
+        single_pm,
+        first,
+        pairs,
+        slabs,
+        chunks: &chunks,
+        jobs: &jobs,
+        by_colour: &by_colour,
+        work_2: &work_2,
+        wfirst,
+        welement,
+        n,
+        have_wc,
+        has_mesh,
+        kicks,
+        drift,
+        lim2,
+        barrier: SpinBarrier::new(rayon::current_num_threads()),
+        t0: std::time::Instant::now(),
+    };
+    let isa = crate::dem::team::kernel_isa();
+    let per_thread = rayon::broadcast(|ctx| {
+        let (me, nt) = (ctx.index(), ctx.num_threads());
+        match isa {
+            #[cfg(target_arch = "x86_64")]
+            // Safety: `kernel_isa` answers Avx2Fma only where the CPU has AVX2 and FMA.
+            Isa::Avx2Fma => unsafe { team.run_avx2(me, nt) },
+            _ => team.run(me, nt),
+        }
+    });
+    let t3 = team.t0.elapsed();
+    let (t1, t2) = (per_thread[0].0, per_thread[0].1);
+    let mut wall_load = vec![V3::zeros(); nw];
+    for r in &per_thread {
+        for (s, f) in wall_load.iter_mut().zip(&r.3) {
+            *s += f;
+        }
+    }
+    let mesh_hits = if has_mesh {
+        per_thread
+            .iter()
+            .flat_map(|r| r.4.iter().copied())
+            .collect()
+    } else {
+        Vec::new()
+    };
+    ForceTimes {
+        body_walls: t1,
+        contacts: t2 - t1,
+        integration: t3 - t2,
+        moved: per_thread.iter().any(|r| r.2),
+        wall_load,
+        mesh_hits,
+    }
+}
 
-    // 1. body and walls of particle i (its wall contacts' elements `elements` and springs
-    //    `shears`, `rolls`; `load`: this thread's sum of the forces on each wall)
-    let body_and_walls = |kin: &Kinematics,
-                          i: usize,
-                          elements: &[ElementId],
-                          shears: &mut [V3],
-                          rolls: &mut [V3],
-                          load: &mut [V3],
-                          ms: &mut MeshScratch| {
+/// (first particle, its first wall contact, wall springs, wall rolling springs) of a chunk.
+type Chunk<'s> = Mutex<(usize, usize, &'s mut [V3], &'s mut [V3])>;
+/// The springs and rolling springs of a slab's pairs.
+type Job<'s> = Mutex<(&'s mut [V3], &'s mut [V3])>;
+/// What a thread of the team hands back: the end times of steps 1 and 2, whether a particle
+/// left its skin, its wall loads, its mesh hits.
+type PerThread = (
+    std::time::Duration,
+    std::time::Duration,
+    bool,
+    Vec<V3>,
+    Vec<MeshHit>,
+);
+
+/// Everything the team's threads share in one force evaluation, with each step of
+/// `all_forces` as a named method. Why methods and not closures: the per-thread work
+/// (`run`) is compiled twice, generic and inside an AVX2 + FMA function (`run_avx2`), and only
+/// named `#[inline(always)]` functions are sure to be inlined into the latter (a closure
+/// called from both copies stayed an out-of-line, generic-ISA function: checked in the
+/// disassembly in session 2026-12-20 morning).
+struct Team<'a, 's, C, R> {
+    env: &'a ForceEnv<'a>,
+    law: &'a C,
+    roll: &'a R,
+    ext: Option<&'a [V3]>,
+    ext_t: Option<&'a [V3]>,
+    ft: ForceTorque,
+    xs: Shared<'a, V3>,
+    vs: Shared<'a, V3>,
+    ws: Shared<'a, V3>,
+    radius: &'a [f64],
+    mass: &'a [f64],
+    material: &'a [u16],
+    inv_mass: &'a [f64],
+    inv_inertia: &'a [f64],
+    drag: Drag<'a>,
+    impulses: Shared<'a, V3>,
+    x0: &'a [V3],
+    single_pm: Option<&'a PairMaterial>,
+    first: &'a [u32],
+    pairs: &'a [[u32; 2]],
+    slabs: &'a [u32],
+    chunks: &'a [Chunk<'s>],
+    jobs: &'a [Job<'s>],
+    by_colour: &'a [Vec<usize>; 3],
+    work_2: &'a [Vec<u64>; 3],
+    wfirst: &'a [u32],
+    welement: &'a [ElementId],
+    n: usize,
+    have_wc: bool,
+    has_mesh: bool,
+    /// Half kicks after the forces (0, 1 or 2) and whether the drift follows.
+    kicks: u32,
+    drift: bool,
+    /// (skin/2)^2 for the skin check after the drift.
+    lim2: f64,
+    barrier: SpinBarrier,
+    t0: std::time::Instant,
+}
+
+impl<C: ContactLaw, R: RollingLaw> Team<'_, '_, C, R> {
+    /// Thread `me` of `nt`'s work, compiled for AVX2 and FMA (three-operand vector
+    /// instructions; Rust contracts no a * b + c into an FMA by itself, so the results are the
+    /// bits of `run`). Safety: the CPU must have AVX2 and FMA (`kernel_isa`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn run_avx2(&self, me: usize, nt: usize) -> PerThread {
+        self.run(me, nt)
+    }
+
+    /// Thread `me` of `nt`'s work: step 1 on its chunks, a barrier, step 2 colour by colour on
+    /// its slabs with a barrier after each colour, step 3 on its chunks.
+    #[inline(always)]
+    fn run(&self, me: usize, nt: usize) -> PerThread {
+        let n = self.n;
+        let _poison = self.barrier.guard();
+        // Safety: nothing writes x, v, w until step 3, after the barriers of steps 1 and 2.
+        let kin = unsafe {
+            Kinematics {
+                x: self.xs.all(),
+                v: self.vs.all(),
+                w: self.ws.all(),
+                radius: self.radius,
+                mass: self.mass,
+                material: self.material,
+            }
+        };
+        let mut load = vec![V3::zeros(); self.env.walls.len()];
+        let mut ms = MeshScratch::new(self.has_mesh);
+        let n_chunks = n.div_ceil(CHUNK);
+        for c in share_equal(me, nt, n_chunks) {
+            let mut chunk = self.chunks[c].lock().unwrap_or_else(|e| e.into_inner());
+            let (start, base, sh, rl) = &mut *chunk;
+            let end = (*start + CHUNK).min(n);
+            if !self.have_wc {
+                for i in *start..end {
+                    self.body_and_walls(&kin, i, &[], &mut [], &mut [], &mut load, &mut ms);
+                }
+                continue;
+            }
+            // the chunk's offsets and elements cut once; most particles touch no wall, and
+            // skip the per-particle slicing (a scene's bulk: 5% of the chute's instructions)
+            let offsets = &self.wfirst[*start..=end];
+            let elements = &self.welement[*base..*base + sh.len()];
+            for (k, i) in (*start..end).enumerate() {
+                let (a, b) = (offsets[k] as usize - *base, offsets[k + 1] as usize - *base);
+                if a == b {
+                    self.body_and_walls(&kin, i, &[], &mut [], &mut [], &mut load, &mut ms);
+                    continue;
+                }
+                let rl_i: &mut [V3] = if rl.is_empty() {
+                    &mut []
+                } else {
+                    &mut rl[a..b]
+                };
+                self.body_and_walls(
+                    &kin,
+                    i,
+                    &elements[a..b],
+                    &mut sh[a..b],
+                    rl_i,
+                    &mut load,
+                    &mut ms,
+                );
+            }
+        }
+        self.barrier.wait();
+        let t1 = self.t0.elapsed();
+        for colour in 0..3 {
+            if self.by_colour[colour].is_empty() {
+                continue; // the third colour exists only for an odd number of wrapping slabs
+            }
+            for k in share(me, nt, &self.work_2[colour]) {
+                let s = self.by_colour[colour][k];
+                let mut job = self.jobs[s].lock().unwrap_or_else(|e| e.into_inner());
+                let (sh, rl) = &mut *job;
+                self.slab(&kin, s, sh, rl);
+            }
+            self.barrier.wait();
+        }
+        let t2 = self.t0.elapsed();
+        let mut moved = false;
+        for c in share_equal(me, nt, if self.kicks > 0 { n_chunks } else { 0 }) {
+            moved |= self.verlet(c * CHUNK, ((c + 1) * CHUNK).min(n));
+        }
+        (t1, t2, moved, load, ms.hits)
+    }
+
+    /// 1. body and walls of particle i (its wall contacts' elements `elements` and springs
+    ///    `shears`, `rolls`; `load`: this thread's sum of the forces on each wall)
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn body_and_walls(
+        &self,
+        kin: &Kinematics,
+        i: usize,
+        elements: &[ElementId],
+        shears: &mut [V3],
+        rolls: &mut [V3],
+        load: &mut [V3],
+        ms: &mut MeshScratch,
+    ) {
+        let (env, law, roll, mats, dt) = (self.env, self.law, self.roll, self.env.mats, self.env.dt);
         let mut f = env.gravity * kin.mass[i];
-        if let Some(e) = ext {
+        if let Some(e) = self.ext {
             f += e[i];
         }
         let mut t = V3::zeros();
-        if let Some(e) = ext_t {
+        if let Some(e) = self.ext_t {
             t += e[i];
         }
         let mut k = 0;
@@ -354,18 +598,15 @@ pub(crate) fn all_forces<C: ContactLaw, R: RollingLaw>(
             }
             k += 1;
         }
-        ft.set(i, f, t);
-    };
-    // 2. the pairs of slab s (their springs `sh`, `rl`)
-    // all particles of one material (most cases): their pair constants fetched once, not
-    // per contact (the scan is one compare per particle; the lookup about 10 instructions)
-    let single_pm = match p.material.first() {
-        Some(&m0) if p.material.iter().all(|&m| m == m0) => {
-            Some(mats.pair(m0 as usize, m0 as usize))
-        }
-        _ => None,
-    };
-    let slab = |kin: &Kinematics, s: usize, sh: &mut [V3], rl: &mut [V3]| {
+        self.ft.set(i, f, t);
+    }
+
+    /// 2. the pairs of slab s (their springs `sh`, `rl`)
+    #[inline(always)]
+    fn slab(&self, kin: &Kinematics, s: usize, sh: &mut [V3], rl: &mut [V3]) {
+        let (law, roll, mats, dom, dt) =
+            (self.law, self.roll, self.env.mats, self.env.dom, self.env.dt);
+        let (first, pairs, slabs, ft) = (self.first, self.pairs, self.slabs, self.ft);
         let (a, b) = (slabs[s] as usize, slabs[s + 1] as usize);
         let base = first[a] as usize;
         // the list was checked at its build (`check_slabs`: every j < n, the slabs within n)
@@ -398,7 +639,7 @@ pub(crate) fn all_forces<C: ContactLaw, R: RollingLaw>(
                         }
                     }
                     Some((c, arm_i, arm_j)) => {
-                        let pm = match single_pm {
+                        let pm = match self.single_pm {
                             Some(pm) => pm,
                             None => mats.pair(kin.material[i] as usize, kin.material[j] as usize),
                         };
@@ -419,34 +660,33 @@ pub(crate) fn all_forces<C: ContactLaw, R: RollingLaw>(
             }
             ft.add(i, fi, ti);
         }
-    };
+    }
 
-    // 3. the kicks and drift of particles lo..hi (after every force is complete)
-    let (kicks, drift, lim2) = match after {
-        After::Nothing => (0, false, 0.0),
-        After::HalfKick => (1, false, 0.0),
-        After::KickDrift { lim2 } => (2, true, lim2),
-    };
-    let have_x0 = x0.len() == n;
-    let zero = V3::zeros();
-    let verlet = |lo: usize, hi: usize| -> bool {
+    /// 3. the kicks and drift of particles lo..hi (after every force is complete); whether one
+    ///    of them moved more than half the skin since the last build
+    #[inline(always)]
+    fn verlet(&self, lo: usize, hi: usize) -> bool {
+        let (kicks, drift, lim2, drag) = (self.kicks, self.drift, self.lim2, self.drag);
+        let (x0, inv_mass, inv_inertia) = (self.x0, self.inv_mass, self.inv_inertia);
+        let have_x0 = x0.len() == self.n;
+        let zero = V3::zeros();
         // Safety: steps 1 and 2 (the only readers of x, v, w and writers of f, t) are closed by
         // a barrier, and the chunk lo..hi is claimed by this thread alone.
         let (x, v, w) = unsafe {
             (
-                xs.chunk_mut(lo, hi),
-                vs.chunk_mut(lo, hi),
-                ws.chunk_mut(lo, hi),
+                self.xs.chunk_mut(lo, hi),
+                self.vs.chunk_mut(lo, hi),
+                self.ws.chunk_mut(lo, hi),
             )
         };
-        let (f, t) = unsafe { ft.all() };
+        let (f, t) = unsafe { self.ft.all() };
         // Safety: as x, v, w: the chunk is this thread's alone in step 3.
         let imp = if drag.is_some() {
-            unsafe { impulses.chunk_mut(lo, hi) }
+            unsafe { self.impulses.chunk_mut(lo, hi) }
         } else {
             &mut []
         };
-        let h = 0.5 * dt;
+        let h = 0.5 * self.env.dt;
         let mut far = drift && !have_x0;
         // the particle loop, written once, instantiated with and without drag impulses (so
         // that the loop without drag carries no impulse bookkeeping)
@@ -482,115 +722,6 @@ pub(crate) fn all_forces<C: ContactLaw, R: RollingLaw>(
             particles!(|k| None);
         }
         far
-    };
-
-    // each colour's slabs shared out by their pair counts
-    let work_2: [Vec<u64>; 3] = std::array::from_fn(|c| {
-        let mut prefix = vec![0u64];
-        for &s in &by_colour[c] {
-            let pairs_s = first[slabs[s + 1] as usize] - first[slabs[s] as usize];
-            prefix.push(prefix.last().unwrap() + pairs_s as u64 + 1);
-        }
-        prefix
-    });
-    let barrier = SpinBarrier::new(rayon::current_num_threads());
-    let t0 = std::time::Instant::now();
-    let per_thread = rayon::broadcast(|ctx| {
-        let (me, nt) = (ctx.index(), ctx.num_threads());
-        let _poison = barrier.guard();
-        // Safety: nothing writes x, v, w until step 3, after the barriers of steps 1 and 2.
-        let kin = unsafe {
-            Kinematics {
-                x: xs.all(),
-                v: vs.all(),
-                w: ws.all(),
-                radius,
-                mass,
-                material,
-            }
-        };
-        let mut load = vec![V3::zeros(); nw];
-        let mut ms = MeshScratch::new(has_mesh);
-        for c in share_equal(me, nt, n_chunks) {
-            let mut chunk = chunks[c].lock().unwrap_or_else(|e| e.into_inner());
-            let (start, base, sh, rl) = &mut *chunk;
-            let end = (*start + CHUNK).min(n);
-            if !have_wc {
-                for i in *start..end {
-                    body_and_walls(&kin, i, &[], &mut [], &mut [], &mut load, &mut ms);
-                }
-                continue;
-            }
-            // the chunk's offsets and elements cut once; most particles touch no wall, and
-            // skip the per-particle slicing (a scene's bulk: 5% of the chute's instructions)
-            let offsets = &wfirst[*start..=end];
-            let elements = &welement[*base..*base + sh.len()];
-            for (k, i) in (*start..end).enumerate() {
-                let (a, b) = (offsets[k] as usize - *base, offsets[k + 1] as usize - *base);
-                if a == b {
-                    body_and_walls(&kin, i, &[], &mut [], &mut [], &mut load, &mut ms);
-                    continue;
-                }
-                let rl_i: &mut [V3] = if rl.is_empty() {
-                    &mut []
-                } else {
-                    &mut rl[a..b]
-                };
-                body_and_walls(
-                    &kin,
-                    i,
-                    &elements[a..b],
-                    &mut sh[a..b],
-                    rl_i,
-                    &mut load,
-                    &mut ms,
-                );
-            }
-        }
-        barrier.wait();
-        let t1 = t0.elapsed();
-        for colour in 0..3 {
-            if by_colour[colour].is_empty() {
-                continue; // the third colour exists only for an odd number of wrapping slabs
-            }
-            for k in share(me, nt, &work_2[colour]) {
-                let s = by_colour[colour][k];
-                let mut job = jobs[s].lock().unwrap_or_else(|e| e.into_inner());
-                let (sh, rl) = &mut *job;
-                slab(&kin, s, sh, rl);
-            }
-            barrier.wait();
-        }
-        let t2 = t0.elapsed();
-        let mut moved = false;
-        for c in share_equal(me, nt, if kicks > 0 { n_chunks } else { 0 }) {
-            moved |= verlet(c * CHUNK, ((c + 1) * CHUNK).min(n));
-        }
-        (t1, t2, moved, load, ms.hits)
-    });
-    let t3 = t0.elapsed();
-    let (t1, t2) = (per_thread[0].0, per_thread[0].1);
-    let mut wall_load = vec![V3::zeros(); nw];
-    for r in &per_thread {
-        for (s, f) in wall_load.iter_mut().zip(&r.3) {
-            *s += f;
-        }
-    }
-    let mesh_hits = if has_mesh {
-        per_thread
-            .iter()
-            .flat_map(|r| r.4.iter().copied())
-            .collect()
-    } else {
-        Vec::new()
-    };
-    ForceTimes {
-        body_walls: t1,
-        contacts: t2 - t1,
-        integration: t3 - t2,
-        moved: per_thread.iter().any(|r| r.2),
-        wall_load,
-        mesh_hits,
     }
 }
 

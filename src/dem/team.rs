@@ -10,7 +10,7 @@
 //! makes progress) and never sleeps between the phases of one evaluation. Fixed shares rather
 //! than work stealing keep each thread on the same particles (in its core's cache).
 
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU8, AtomicUsize, Ordering};
 
 /// A reusable barrier for the `n` threads of a team: spins, then yields, never sleeps.
 pub struct SpinBarrier {
@@ -73,6 +73,63 @@ impl Drop for PoisonOnPanic<'_> {
             self.0.poisoned.store(true, Ordering::Relaxed);
         }
     }
+}
+
+/// The instruction set the team's per-thread work runs in (`forces::Team::run`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Isa {
+    /// The target's baseline (x86-64: SSE2).
+    Generic,
+    /// AVX2 and FMA: VEX three-operand instructions (about 10 % fewer instructions in the
+    /// contact loop). No result changes: Rust contracts no a * b + c into an FMA by itself.
+    Avx2Fma,
+}
+
+/// The ISA of the team's work, chosen once per process at its first force evaluation: AVX2 +
+/// FMA where the CPU has both, unless the environment sets `FOAMDEM_ISA=generic` (for A/B
+/// runs) or `force_kernel_isa` chose first.
+pub fn kernel_isa() -> Isa {
+    match KERNEL_ISA.load(Ordering::Relaxed) {
+        1 => Isa::Generic,
+        2 => Isa::Avx2Fma,
+        _ => {
+            let isa = if std::env::var("FOAMDEM_ISA").is_ok_and(|v| v == "generic") {
+                Isa::Generic
+            } else {
+                detected_isa()
+            };
+            force_kernel_isa(isa);
+            isa
+        }
+    }
+}
+
+/// Sets the ISA of every later force evaluation (the test comparing the two paths' bits);
+/// an ISA the CPU lacks falls back to `Generic`. Returns the ISA set.
+pub fn force_kernel_isa(isa: Isa) -> Isa {
+    let isa = if isa == Isa::Avx2Fma && detected_isa() != Isa::Avx2Fma {
+        Isa::Generic
+    } else {
+        isa
+    };
+    let code = match isa {
+        Isa::Generic => 1,
+        Isa::Avx2Fma => 2,
+    };
+    KERNEL_ISA.store(code, Ordering::Relaxed);
+    isa
+}
+
+/// 0: not chosen yet; 1: generic; 2: AVX2 + FMA.
+static KERNEL_ISA: AtomicU8 = AtomicU8::new(0);
+
+/// What the CPU offers, without the environment's override.
+pub fn detected_isa() -> Isa {
+    #[cfg(target_arch = "x86_64")]
+    if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
+        return Isa::Avx2Fma;
+    }
+    Isa::Generic
 }
 
 /// Thread `me` of `nt`'s share of units 0..m whose cumulative work is `prefix` (prefix[0] = 0,
