@@ -6,6 +6,14 @@
 //! colour share no particle), in an order fixed by the slabs, so results are bit-identical for
 //! any number of threads.
 //!
+//! Each thread's work is one named function (`Team::run`, its steps `body_and_walls`, `slab`,
+//! `verlet`), compiled twice: for the target's baseline and inside an AVX2 + FMA function
+//! (`Team::run_avx2`), chosen once per process where the CPU has both (`team::kernel_isa`).
+//! The AVX2 copy is VEX-encoded scalar code (three-operand instructions, fewer register
+//! moves: about 13-16 % fewer instructions in the forces); it does not vectorise across pairs
+//! and, as Rust never contracts a * b + c into an FMA by itself, it gives the generic copy's
+//! bits (tests/dem_system.rs, `avx2_and_generic_kernels_give_identical_states`).
+//!
 //! May import: the rest of `dem` (contact laws, walls, neighbours, particles, integration).
 
 use crate::dem::contact::{pair_force, rotate_into_plane, ContactInput, ContactLaw, RollingLaw};

@@ -9,6 +9,9 @@
 //! the team waits at the barrier by spinning (then yielding, so an oversubscribed machine still
 //! makes progress) and never sleeps between the phases of one evaluation. Fixed shares rather
 //! than work stealing keep each thread on the same particles (in its core's cache).
+//!
+//! Also here: the instruction set the threads' work runs in (`kernel_isa`: AVX2 + FMA where
+//! the CPU has both, else the baseline; `FOAMDEM_ISA=generic` forces the baseline).
 
 use std::sync::atomic::{AtomicBool, AtomicU8, AtomicUsize, Ordering};
 
