@@ -6,8 +6,9 @@
 //! (check within 30 s, the coupled run within 60 s, both killed by their own pids through
 //! `timeout`), a refusal (non-zero exit) whose message names the mutated file and its field,
 //! and no half-written output (no `.tmp` file left, the monitor ends with a whole line).
-//! What `check` accepts and the coupled run then refuses is listed, with its message; one
-//! such gap is known (a patch renamed in the mesh but not in 0/), any other fails the test.
+//! What `check` accepts and the coupled run then refuses is listed, with its message, and
+//! fails the test (the last known gap, a patch renamed in the mesh but not in 0/, is caught by
+//! `check` since 2026-12-20: case_check/patches.rs).
 //! Five legitimate changes (both sides edited alike) must pass `check` and run cleanly.
 
 mod ofside;
@@ -374,12 +375,9 @@ fn mutated_coupled_cases_fail_clearly_or_run_cleanly() {
     for l in &run_refused {
         println!("  accepted by check, refused by the run: {l}");
     }
-    // the one gap left: check does not compare the patch names of the field files in 0/
-    // with the mesh's boundary (OpenFOAM refuses it at once, naming 0/p and the patch)
+    // no gap left: whatever the run refuses, check must have refused
     for l in &run_refused {
-        if !l.contains("`walls` -> `sides`") {
-            problems.push(format!("check accepted what the run refused: {l}"));
-        }
+        problems.push(format!("check accepted what the run refused: {l}"));
     }
     println!(
         "figure: fuzz_coupled/variants_with_a_problem = {}; reference 0 (issue 11: no panic, no hang, refusals name file and field, no half-written output); tolerance 0; {}",

@@ -41,8 +41,9 @@ pub struct GuardSpec {
     #[serde(default = "default_accepted_overlap")]
     pub accepted_overlap: f64,
     /// Largest fraction of the particles that may leave the domain before the run stops with
-    /// an error (default: 0 in a closed domain, whose every non-periodic face is a plane wall;
-    /// no limit in an open one, where leaving is outflow).
+    /// an error (default: 0 in a closed domain, whose every non-periodic face is closed by a
+    /// plane, a capped cylinder or a closed mesh wall (`closed_domain`); no limit in an open
+    /// one, where leaving is outflow).
     #[serde(default)]
     pub lost_fraction: Option<f64>,
 }
@@ -113,7 +114,7 @@ pub struct Guards {
     pub accepted_overlap: f64,
     /// Largest fraction that may leave (None: no limit).
     pub lost_fraction: Option<f64>,
-    /// Every non-periodic face of the domain is a plane wall.
+    /// No particle can leave through a non-periodic face (`closed_domain`).
     pub closed: bool,
     /// Particles removed through each face (`FACES`) in this process.
     pub lost_by_face: [u64; 6],
@@ -125,8 +126,10 @@ pub struct Guards {
 }
 
 impl Guards {
-    pub fn new(spec: &GuardSpec, dom: &Domain, walls: &[Wall]) -> Guards {
-        let closed = closed_domain(dom, walls);
+    /// `inside`: points where particles start (the insertion regions' centres), for a closed
+    /// mesh wall around them.
+    pub fn new(spec: &GuardSpec, dom: &Domain, walls: &[Wall], inside: &[V3]) -> Guards {
+        let closed = closed_domain(dom, walls, inside);
         Guards {
             accepted_overlap: spec.accepted_overlap,
             lost_fraction: spec.lost_fraction.or(if closed { Some(0.0) } else { None }),
@@ -149,27 +152,143 @@ impl Guards {
     }
 }
 
-/// True when every non-periodic face of the box carries a plane wall facing into the domain
-/// (normal along the face's inward axis) on or inside the face (a plane outside lets
-/// particles leave before they reach it).
-pub fn closed_domain(dom: &Domain, walls: &[Wall]) -> bool {
-    (0..3).all(|k| {
-        dom.periodic[k]
-            || [1.0, -1.0].iter().all(|s| {
-                walls.iter().any(|w| match &w.shape {
-                    Shape::Plane(p) => {
-                        let n = p.normal / p.normal.norm();
-                        let inside = if *s > 0.0 {
-                            p.point[k] >= dom.min[k]
-                        } else {
-                            p.point[k] <= dom.max[k]
-                        };
-                        (n[k] * s - 1.0).abs() < 1e-9 && inside
-                    }
-                    _ => false,
+/// True when no particle can leave the box through a face that is not periodic (issue 11: a
+/// drum, a column or a closed STL counts as well as six planes). A face is closed by
+/// - a plane wall facing into the domain (normal along the face's inward axis) on or inside
+///   the face (a plane outside lets particles leave before they reach it);
+/// - a cylinder wall holding the particles (`inside`) along another axis whose cross-section
+///   lies within the box on the face's axis, capped at both ends: an inward plane normal to
+///   its axis within its length, or its axis periodic and the cylinder spanning the period;
+/// and every face at once by a closed mesh wall (each edge shared by exactly two triangles)
+/// around every point of `inside` (where the particles start: the insertion regions'
+/// centres; none given, a mesh closes nothing, as it may be an obstacle the particles pass).
+pub fn closed_domain(dom: &Domain, walls: &[Wall], inside: &[V3]) -> bool {
+    let mesh_closes = !inside.is_empty()
+        && walls.iter().any(|w| match &w.shape {
+            Shape::Mesh(m) => closed_mesh_holds(&m.wall.mesh, &m.wall.pose, inside),
+            _ => false,
+        });
+    mesh_closes
+        || (0..3).all(|k| {
+            dom.periodic[k]
+                || [1.0, -1.0].iter().all(|&s| {
+                    plane_closes(dom, walls, k, s)
+                        || walls.iter().any(|w| match &w.shape {
+                            Shape::Cylinder(c) => cylinder_closes(dom, walls, c, k, s),
+                            _ => false,
+                        })
                 })
-            })
+        })
+}
+
+/// A plane wall facing +k (`s` = 1, the min face) or -k (`s` = -1, the max face), on or
+/// inside that face of the box.
+fn plane_closes(dom: &Domain, walls: &[Wall], k: usize, s: f64) -> bool {
+    walls.iter().any(|w| match &w.shape {
+        Shape::Plane(p) => {
+            let n = p.normal / p.normal.norm();
+            let inside = if s > 0.0 {
+                p.point[k] >= dom.min[k]
+            } else {
+                p.point[k] <= dom.max[k]
+            };
+            (n[k] * s - 1.0).abs() < 1e-9 && inside
+        }
+        _ => false,
     })
+}
+
+/// Whether the cylinder `c` keeps its particles off the min (`s` = 1) or max (`s` = -1) face
+/// of the box normal to `k`: particles inside it, its axis another, its cross-section within
+/// the box on that side, and both ends capped (an inward plane normal to its axis between its
+/// ends, or its axis periodic and the cylinder spanning the period).
+fn cylinder_closes(
+    dom: &Domain,
+    walls: &[Wall],
+    c: &crate::dem::walls::cylinder::Cylinder,
+    k: usize,
+    s: f64,
+) -> bool {
+    let a = c.axis;
+    if !c.inside || a == k {
+        return false;
+    }
+    // the centre's coordinate along k: the other two axes in increasing order
+    let ck = c.centre[if k < a { k } else { k - 1 }];
+    let eps = 1e-9 * (dom.max[k] - dom.min[k]).abs();
+    let within = if s > 0.0 {
+        ck - c.radius >= dom.min[k] - eps
+    } else {
+        ck + c.radius <= dom.max[k] + eps
+    };
+    let la = 1e-9 * (dom.max[a] - dom.min[a]).abs();
+    let spans = c.min <= dom.min[a] + la && c.max >= dom.max[a] - la;
+    let capped = |sa: f64| {
+        (dom.periodic[a] && spans)
+            || walls.iter().any(|w| match &w.shape {
+                Shape::Plane(p) => {
+                    let n = p.normal / p.normal.norm();
+                    (n[a] * sa - 1.0).abs() < 1e-9
+                        && p.point[a] >= c.min - la
+                        && p.point[a] <= c.max + la
+                }
+                _ => false,
+            })
+    };
+    within && capped(1.0) && capped(-1.0)
+}
+
+/// Whether `mesh` (placed by `pose`) is a closed surface (every edge shared by exactly two
+/// triangles) with every point of `points` inside it (an odd number of crossings along a ray).
+fn closed_mesh_holds(
+    mesh: &crate::dem::walls::mesh::TriMesh,
+    pose: &crate::dem::walls::mesh::motion::Pose,
+    points: &[V3],
+) -> bool {
+    let closed = !mesh.edges.is_empty() && mesh.edge_tri_start.windows(2).all(|w| w[1] - w[0] == 2);
+    if !closed {
+        return false;
+    }
+    let verts: Vec<V3> = mesh.vertices.iter().map(|v| pose.to_world(v)).collect();
+    // a direction no axis-aligned face or edge of a box-like mesh lies along
+    let d = V3::new(0.3141, 0.5926, 0.7413).normalize();
+    points.iter().all(|p| {
+        let crossings = mesh
+            .triangles
+            .iter()
+            .filter(|t| {
+                ray_hits(
+                    p,
+                    &d,
+                    &verts[t[0] as usize],
+                    &verts[t[1] as usize],
+                    &verts[t[2] as usize],
+                )
+            })
+            .count();
+        crossings % 2 == 1
+    })
+}
+
+/// Whether the ray p + t d (t > 0) crosses the triangle (a, b, c) (Moller-Trumbore).
+fn ray_hits(p: &V3, d: &V3, a: &V3, b: &V3, c: &V3) -> bool {
+    let (e1, e2) = (b - a, c - a);
+    let h = d.cross(&e2);
+    let det = e1.dot(&h);
+    if det.abs() < 1e-300 {
+        return false;
+    }
+    let s = p - a;
+    let u = s.dot(&h) / det;
+    if !(0.0..=1.0).contains(&u) {
+        return false;
+    }
+    let q = s.cross(&e1);
+    let v = d.dot(&q) / det;
+    if v < 0.0 || u + v > 1.0 {
+        return false;
+    }
+    e2.dot(&q) / det > 0.0
 }
 
 /// The face (index into `FACES`) a position outside the box left through.

@@ -153,7 +153,10 @@ impl Simulation {
             .filter(|t| !t.behaviour.contact_free())
             .map(|t| t.min_radius())
             .fold(f64::INFINITY, f64::min);
-        let guards = Guards::new(&guards, &domain, &walls);
+        // where particles start (the regions' centres): a closed mesh wall around them closes
+        // the domain
+        let inside = crate::dem::insertion::region_centres(&inserters);
+        let guards = Guards::new(&guards, &domain, &walls, &inside);
         let skin_abs = skin * 2.0 * rmax.max(1e-300);
         let rebuild_distance = (0.5 * skin_abs).min(STEP_FRACTION * rmin);
         // mesh walls' grids must hold every triangle within reach of the largest particle

@@ -380,6 +380,20 @@ impl<'a> Coupling<'a> {
         // a particle straddling a periodic face shares its volume across it (issue 11)
         voidage.set_periodic(&sim.domain.min, &sim.domain.max, sim.domain.periodic);
         let mb = link.mesh.bounds();
+        // the DEM's periodic axes against the mesh's cyclic patches (as `check`; issue 11)
+        for l in crate::coupling::case_check::periodic::check_axes(
+            &link.mesh,
+            &crate::coupling::case_check::mesh_label(&paths.case_dir),
+            &file,
+            sim.domain.min.into(),
+            sim.domain.max.into(),
+            sim.domain.periodic,
+            crate::coupling::case_check::periodic::held_axes(
+                sim.templates.iter().map(|t| &t.motion),
+            ),
+        )? {
+            eprintln!("{l}");
+        }
         for note in voidage.periodic_mismatch(&mb.min, &mb.max) {
             eprintln!("coupled: warning: {file}: {note}");
         }

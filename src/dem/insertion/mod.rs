@@ -91,6 +91,23 @@ pub fn max_speed(specs: &[Insertion]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The centres of the regions the commands insert into (a stream has none): where particles
+/// start, for the guards' closed-domain test (`guards::closed_domain`).
+pub fn region_centres(inserters: &[Inserter]) -> Vec<crate::dem::particles::V3> {
+    inserters
+        .iter()
+        .filter_map(|i| match &i.spec {
+            Insertion::Pack { region, .. }
+            | Insertion::Lattice { region, .. }
+            | Insertion::Rate { region, .. } => {
+                let (lo, hi) = region_bounds(region);
+                Some(crate::dem::particles::V3::from(lo).lerp(&hi.into(), 0.5))
+            }
+            Insertion::Stream(_) => None,
+        })
+        .collect()
+}
+
 fn default_seed() -> u64 {
     12345
 }

@@ -11,6 +11,9 @@ use crate::dem::particles::V3;
 use anyhow::{bail, Context, Result};
 use std::path::Path;
 
+pub mod patches;
+pub mod periodic;
+
 /// The top-level `key value;` entries of an OpenFOAM dictionary that `check` reads.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct CouplingProperties {
@@ -251,6 +254,18 @@ pub fn check_case(paths: &CasePaths, cfg: &Config, spec: &CouplingSpec) -> Resul
             mesh.n_cells(),
             mesh.n_ranks()
         ));
+        // OpenFOAM refuses a field file without an entry for a patch of the mesh
+        lines.extend(patches::check_fields(case)?);
+        // the DEM's periodic axes against the mesh's cyclic patches (the run checks it again)
+        lines.extend(periodic::check_axes(
+            &mesh,
+            &mesh_label(case),
+            &dem_file.display().to_string(),
+            cfg.domain.min,
+            cfg.domain.max,
+            cfg.domain.periodic,
+            periodic::held_axes(cfg.templates.values().map(|t| &t.motion)),
+        )?);
     }
     Ok(lines)
 }
@@ -359,6 +374,15 @@ fn check_openfoam_entries(
         }
     }
     Ok(())
+}
+
+/// The boundary file(s) the mesh of `case` is read from, for messages.
+pub fn mesh_label(case: &Path) -> String {
+    if case.join("processor0").join("constant").join("polyMesh").is_dir() {
+        format!("{}/processor*/constant/polyMesh/boundary", case.display())
+    } else {
+        case.join("constant/polyMesh/boundary").display().to_string()
+    }
 }
 
 /// Whether the case has an OpenFOAM mesh the DEM side can read (serial or decomposed).
