@@ -121,3 +121,47 @@ fn study_records_error_cost_and_checks_verdict() {
     }
     std::fs::remove_dir_all(&out_dir).unwrap();
 }
+
+/// The star grid (the default, then each knob alone) and check's warned topics: on the
+/// restitution study's quick values, 4 runs; the 1000x-softened sphere (peak overlap 6.8 % of
+/// the radius at 3.9 m/s, above the 5 % guard) is warned on `stiffness`, the stiff default on
+/// nothing, dt = 0.7 T_R refused.
+#[test]
+fn study_star_grid_records_checks_topics() {
+    let out_dir = scratch("study-star");
+    run(Command::new("timeout")
+        .arg("600")
+        .arg(root().join("scripts/study"))
+        .args(["restitution", "--quick", "--star", "--out"])
+        .arg(&out_dir));
+    let csv = std::fs::read_to_string(out_dir.join("restitution.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| {
+            let rest = l.rsplit_once('"').map(|(_, r)| r).unwrap_or(l);
+            std::iter::once(String::new())
+                .chain(rest.trim_start_matches(',').split(',').map(str::to_string))
+                .collect()
+        })
+        .collect();
+    // default (0.02 T_R, 1x), then dt 0.2 and 0.7 T_R at 1x, then 1000x at 0.02 T_R
+    assert_eq!(rows.len(), 4, "{csv}");
+    for r in &rows {
+        let dt: f64 = r[col("dt_over_TR")].parse().unwrap();
+        let softening: f64 = r[col("softening")].parse().unwrap();
+        let topics = &r[col("check_topics")];
+        assert!(dt == 0.02 || softening == 1.0, "not a star point: {r:?}");
+        if softening == 1000.0 {
+            assert_eq!(r[col("check")], "warned", "{r:?}");
+            assert!(topics.split(';').any(|t| t == "stiffness"), "{r:?}");
+        } else if dt > 0.5 {
+            assert_eq!(r[col("check")], "refused", "{r:?}");
+        } else if dt < 0.1 {
+            assert_eq!(r[col("check")], "passed", "{r:?}");
+            assert_eq!(topics, "", "{r:?}");
+        }
+    }
+    std::fs::remove_dir_all(&out_dir).unwrap();
+}
