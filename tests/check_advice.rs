@@ -65,14 +65,14 @@ fn topic<'a>(all: &'a [Advice], t: &str) -> &'a Advice {
 
 #[test]
 fn bundled_coupled_cases_keep_their_voidage_model() {
-    // fluidisedBed h/d 2.29, packedBed 1.6, mullerBed 4.64 (divided); liquidBed 2.0 (kernel, its
+    // fluidisedBed h/d 2.29, packedBed 1.6, mullerBed 2.92 in its bottom rows (divided); liquidBed 2.0 (kernel, its
     // default since the kernel voidage passed more of its figures); settling 40 (centre)
     for (case, model, hd) in [
         ("fluidisedBed", "divided", 2.29),
         ("packedBed", "divided", 1.59),
         ("liquidBed", "kernel", 2.0),
         ("settling", "centre", 40.0),
-        ("mullerBed", "divided", 4.64),
+        ("mullerBed", "divided", 2.92),
     ] {
         let dir = meshed_copy(case);
         let all = advise(&dir, |_| {});
