@@ -211,11 +211,16 @@ fn avx2_and_generic_kernels_give_identical_states() {
     a.advance(20_000).unwrap();
     let isa = force_kernel_isa(Isa::Avx2Fma);
     if isa != Isa::Avx2Fma {
-        eprintln!("avx2_and_generic_kernels_give_identical_states: no AVX2 + FMA here, both generic");
+        eprintln!(
+            "avx2_and_generic_kernels_give_identical_states: no AVX2 + FMA here, both generic"
+        );
     }
     b.advance(20_000).unwrap();
     assert!(a.particles.len() > 1000, "{} particles", a.particles.len());
-    assert!(state(&a) == state(&b), "the AVX2 + FMA and generic kernels differ");
+    assert!(
+        state(&a) == state(&b),
+        "the AVX2 + FMA and generic kernels differ"
+    );
 }
 
 #[test]

@@ -19,9 +19,9 @@
 use crate::dem::contact::{pair_force, rotate_into_plane, ContactInput, ContactLaw, RollingLaw};
 use crate::dem::integration::{verlet_one, Drag, ImplicitDrag, CHUNK};
 use crate::dem::materials::MaterialTable;
+use crate::dem::materials::PairMaterial;
 use crate::dem::neighbours::{Domain, NeighbourList};
 use crate::dem::particles::{Particles, Prop, V3};
-use crate::dem::materials::PairMaterial;
 use crate::dem::team::{share, share_equal, Isa, SpinBarrier};
 use crate::dem::walls::mesh::contact::{mesh_contacts, ContactScratch, MeshContact};
 use crate::dem::walls::mesh::hits::MeshHit;
@@ -531,7 +531,8 @@ impl<C: ContactLaw, R: RollingLaw> Team<'_, '_, C, R> {
         load: &mut [V3],
         ms: &mut MeshScratch,
     ) {
-        let (env, law, roll, mats, dt) = (self.env, self.law, self.roll, self.env.mats, self.env.dt);
+        let (env, law, roll, mats, dt) =
+            (self.env, self.law, self.roll, self.env.mats, self.env.dt);
         let mut f = env.gravity * kin.mass[i];
         if let Some(e) = self.ext {
             f += e[i];
@@ -612,8 +613,13 @@ impl<C: ContactLaw, R: RollingLaw> Team<'_, '_, C, R> {
     /// 2. the pairs of slab s (their springs `sh`, `rl`)
     #[inline(always)]
     fn slab(&self, kin: &Kinematics, s: usize, sh: &mut [V3], rl: &mut [V3]) {
-        let (law, roll, mats, dom, dt) =
-            (self.law, self.roll, self.env.mats, self.env.dom, self.env.dt);
+        let (law, roll, mats, dom, dt) = (
+            self.law,
+            self.roll,
+            self.env.mats,
+            self.env.dom,
+            self.env.dt,
+        );
         let (first, pairs, slabs, ft) = (self.first, self.pairs, self.slabs, self.ft);
         let (a, b) = (slabs[s] as usize, slabs[s + 1] as usize);
         let base = first[a] as usize;

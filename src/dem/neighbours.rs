@@ -197,11 +197,13 @@ impl Grid {
     fn cell_of(&self, x: &V3) -> [usize; 3] {
         let mut c = [0usize; 3];
         for k in 0..3 {
-            let f = ((x[k] - self.origin[k]) * self.inv_size[k]).floor();
-            c[k] = if f < 0.0 {
+            // for y >= 0 the truncating cast is the floor: no libm call (baseline x86-64 has
+            // no rounding instruction); a negative or NaN y gives cell 0, as before
+            let y = (x[k] - self.origin[k]) * self.inv_size[k];
+            c[k] = if y < 0.0 {
                 0
             } else {
-                (f as usize).min(self.dims[k] - 1)
+                (y as usize).min(self.dims[k] - 1)
             };
         }
         c

@@ -378,10 +378,17 @@ fn check_openfoam_entries(
 
 /// The boundary file(s) the mesh of `case` is read from, for messages.
 pub fn mesh_label(case: &Path) -> String {
-    if case.join("processor0").join("constant").join("polyMesh").is_dir() {
+    if case
+        .join("processor0")
+        .join("constant")
+        .join("polyMesh")
+        .is_dir()
+    {
         format!("{}/processor*/constant/polyMesh/boundary", case.display())
     } else {
-        case.join("constant/polyMesh/boundary").display().to_string()
+        case.join("constant/polyMesh/boundary")
+            .display()
+            .to_string()
     }
 }
 

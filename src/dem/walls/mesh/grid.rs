@@ -127,12 +127,13 @@ impl TriangleGrid {
     pub fn candidates(&self, x: &V3) -> &[u32] {
         let mut c = [0i64; 3];
         for a in 0..3 {
-            let f = ((x[a] - self.origin[a]) * self.inv_cell).floor();
-            // also rejects NaN: the comparisons are false
-            if !(f >= 0.0 && f < self.dims[a] as f64) {
+            let y = (x[a] - self.origin[a]) * self.inv_cell;
+            // also rejects NaN: the comparisons are false; for 0 <= y < dims the truncating
+            // cast is the floor (no libm call on baseline x86-64)
+            if !(y >= 0.0 && y < self.dims[a] as f64) {
                 return &[];
             }
-            c[a] = f as i64;
+            c[a] = y as i64;
         }
         let k = key(c[0], c[1], c[2]);
         let mut h = hash(k) & self.mask;
