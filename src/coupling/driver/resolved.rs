@@ -12,8 +12,9 @@ use crate::coupling::resolved::MeshGeometry;
 ///     the momentum-exchange integral over the cells it covered in the interval just solved,
 ///     F_p = sum_c phi_pc V_c fIB_c, T_p = sum_c phi_pc V_c (x_c - x_p) x fIB_c, plus the rate
 ///     of change of the momentum of the fluid inside it, rho sum_c phi_pc V_c U_c (and its
-///     angular momentum), between two exchanges; held on the particle over the next interval
-///     as an external force and torque (contacts stay the DEM's);
+///     angular momentum), between two exchanges; handed to the particle through the virtual-mass
+///     stabilisation below and held on it over the next interval as an external force and
+///     torque (contacts stay the DEM's);
 ///   coverage: which cells each sphere covers and how much, phi_pc (`resolved::Coverage`);
 ///   resolved fields: the solid fraction lambda_c = sum_p phi_pc and the spheres' rigid-body
 ///     velocity v + w x (x_c - x_p) per cell, in the covered cells and in a band of UP_BAND
@@ -23,6 +24,26 @@ use crate::coupling::resolved::MeshGeometry;
 /// symmetry) is cut by it: the mesh holds one half (or a quarter, on two planes), and its force
 /// and torque are those of the whole sphere, the mirror images added (the half's force twice
 /// its in-plane part, no normal part).
+///
+/// Virtual-mass stabilisation (Schwarz, Kempe & Froehlich 2015, J. Comput. Phys. 281,
+/// 591-613, read for ideas only). The force of an exchange answers the sphere's velocity two
+/// intervals back (the fluid solves an interval with the Up sent before it, while the DEM
+/// advances with the force of the interval before), and a part of it is the reaction of the
+/// fluid the sphere drags along, -m_a dv/dt: the explicit loop then multiplies a velocity
+/// kick by about m_a/m_p per exchange and more, unstable once the fluid mass moved with the
+/// sphere (its inner fluid not cancelled within the same interval, the partly covered cells'
+/// fluid, the added mass) is about the sphere's own at a density ratio of 1.17 (tenCate E4).
+/// With m_s = C_V rho V_p added on both sides of the sphere's equation of its non-contact
+/// motion (the fluid force F, the weight m_p g),
+///
+///     (m_p + m_s) a_k = F_k + m_p g + m_s a_(k-1),     F_DEM = m_p (a_k - g),
+///
+/// a_(k-1) the non-contact acceleration of the interval before, the kick's feedback is divided
+/// by m_p + m_s: stable for m_a up to about 2 m_s (the three-level recursion of the lagged
+/// force). In a steady motion a_k = a_(k-1) and F_DEM = F: the terminal speed is unchanged;
+/// while the force changes, the sphere follows it within a few exchanges (the factor
+/// m_s/(m_p + m_s) per exchange). Contacts stay out of a, so a bounce is not fed back as fluid
+/// force. post/resolved.csv keeps the measured F.
 pub(super) struct Resolved {
     torque: Prop<V3>,
     /// What the forcing of the interval just solved used: the spheres (positions at the last
@@ -35,6 +56,9 @@ pub(super) struct Resolved {
     /// Per particle id: the momentum and angular momentum of the fluid inside it at the last
     /// exchange [kg m/s, kg m^2/s].
     inner: HashMap<u64, (V3, V3)>,
+    /// Per particle id: its non-contact acceleration over the interval just advanced, a_(k-1)
+    /// of the virtual-mass stabilisation [m/s^2].
+    accel: HashMap<u64, V3>,
     lambda: Vec<f64>,
     up: Vec<[f64; 3]>,
     /// Symmetry planes of the mesh: unit normal and offset (n . x = offset on the plane).
@@ -85,6 +109,7 @@ impl Resolved {
             geom: MeshGeometry::new(mesh),
             cov: Coverage::default(),
             inner: HashMap::new(),
+            accel: HashMap::new(),
             lambda: Vec::new(),
             up: Vec::new(),
             mirrors,
@@ -113,6 +138,24 @@ impl Resolved {
 /// cells off).
 const UP_BAND: f64 = 4.0;
 
+/// The virtual-mass coefficient C_V of the stabilisation (see [`Resolved`]): m_s = C_V rho V_p.
+/// 1.5: the recursion of the lagged force stays stable for a dragged fluid mass m_a up to
+/// about 3 rho V_p at m_p = 1.17 rho V_p (at 1.0: up to about 2), and decays by a factor of
+/// about 0.8-0.9 an exchange.
+const VIRTUAL_MASS: f64 = 1.5;
+
+/// The force handed to the DEM under the virtual-mass stabilisation (see [`Resolved`]): the
+/// sphere of mass m_p with the fluid force f and the weight m_p g, its non-contact acceleration
+/// of the interval before a_prev, m_s the virtual mass; returns the force and the new
+/// non-contact acceleration. A particle of infinite mass (prescribed motion) takes f.
+pub(crate) fn virtual_mass_force(f: V3, m_p: f64, m_s: f64, g: V3, a_prev: V3) -> (V3, V3) {
+    if !(m_p.is_finite() && m_p > 0.0) {
+        return (f, V3::zeros());
+    }
+    let a = (f + m_p * g + m_s * a_prev) / (m_p + m_s);
+    (m_p * (a - g), a)
+}
+
 impl<'a> Coupling<'a> {
     /// resolved force: the force and torque on each sphere from the interval just solved
     /// (see [`Resolved`]), handed to the DEM for the next interval; a line of post/resolved.csv.
@@ -139,7 +182,13 @@ impl<'a> Coupling<'a> {
             .enumerate()
             .map(|(i, id)| (*id, i))
             .collect();
+        let mass: HashMap<u64, f64> = {
+            let (ids, _) = dem_api::ids_and_spins(sim);
+            let p = dem_api::view(sim);
+            ids.iter().zip(p.mass).map(|(id, m)| (*id, *m)).collect()
+        };
         let mut inner = HashMap::with_capacity(r.ids.len());
+        let mut accel = HashMap::with_capacity(r.ids.len());
         let (mut f_sum, mut t_sum, mut fs_sum) = (V3::zeros(), V3::zeros(), V3::zeros());
         for (k, id) in r.ids.iter().enumerate() {
             let s = &r.spheres[k];
@@ -156,11 +205,16 @@ impl<'a> Coupling<'a> {
             f_sum += f;
             t_sum += tq;
             fs_sum += fsm;
-            if let Some(&i) = slot.get(id) {
-                dem_api::write_resolved(sim, &self.props, r.torque, i, f, tq);
+            if let (Some(&i), Some(&m_p)) = (slot.get(id), mass.get(id)) {
+                let m_s = VIRTUAL_MASS * rho * crate::formulas::sphere_volume(s.r);
+                let a_prev = r.accel.get(id).copied().unwrap_or_else(V3::zeros);
+                let (f_dem, a) = virtual_mass_force(f, m_p, m_s, gravity, a_prev);
+                accel.insert(*id, a);
+                dem_api::write_resolved(sim, &self.props, r.torque, i, f_dem, tq);
             }
         }
         r.inner = inner;
+        r.accel = accel;
         // the superficial velocity: the mean of U over the mesh's volume
         let vol: f64 = self.volumes.iter().sum();
         let um: V3 =
@@ -227,5 +281,61 @@ impl<'a> Coupling<'a> {
         self.link.send_resolved(&r.lambda, &r.up)?;
         sim.timers.add("resolved exchange", t.elapsed());
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The stabilisation leaves a steady motion's force as it is (a_k = a_(k-1): F_DEM = F,
+    /// exact to round-off), and a prescribed sphere (infinite mass) takes the measured force.
+    #[test]
+    fn virtual_mass_keeps_a_steady_force() {
+        let (rho, vp) = (960.0, crate::formulas::sphere_volume(0.0075));
+        let (m_p, m_s) = (1120.0 * vp, VIRTUAL_MASS * rho * vp);
+        let g = V3::new(0.0, 0.0, -9.81);
+        // terminal: the fluid force balances the weight, no acceleration
+        let f = -m_p * g;
+        let (f_dem, a) = virtual_mass_force(f, m_p, m_s, g, V3::zeros());
+        assert!((f_dem - f).norm() <= 1e-15 * f.norm(), "F_DEM {f_dem:?}, F {f:?}");
+        assert!(a.norm() <= 1e-15, "a {a:?}");
+        // a steady acceleration a0 (the force m_p (a0 + ... ) that gives it): F_DEM = F
+        let a0 = V3::new(0.0, 0.0, -2.0);
+        let f = m_p * (a0 - g);
+        let (f_dem, a) = virtual_mass_force(f, m_p, m_s, g, a0);
+        assert!((f_dem - f).norm() <= 1e-14 * f.norm(), "F_DEM {f_dem:?}, F {f:?}");
+        assert!((a - a0).norm() <= 1e-14, "a {a:?}, expected {a0:?}");
+        let (f_dem, _) = virtual_mass_force(f, f64::INFINITY, m_s, g, a0);
+        assert_eq!(f_dem, f);
+    }
+
+    /// The lagged-force loop of a sphere at the density ratio of tenCate E4 (1120/960) that
+    /// drags a fluid mass m_a = 2 rho V_p along: the fluid force of exchange k answers the
+    /// acceleration two intervals back, F_k = -m_a a_(k-2). Explicitly (F_DEM = F) a kick grows
+    /// (1 % of it after 200 exchanges is exceeded many times over); under the stabilisation it
+    /// decays below 1e-6 of itself within 200 exchanges.
+    #[test]
+    fn virtual_mass_damps_the_lagged_added_mass() {
+        let (rho, vp) = (960.0, crate::formulas::sphere_volume(0.0075));
+        let m_p = 1120.0 * vp;
+        let m_a = 2.0 * rho * vp;
+        let g = V3::zeros();
+        let run = |m_s: f64| -> f64 {
+            // non-contact accelerations, a kick of 1 m/s^2 at the start
+            let mut a = vec![V3::new(0.0, 0.0, 1.0), V3::zeros()];
+            let mut a_prev = a[1];
+            for k in 2..202 {
+                let f = -m_a * a[k - 2];
+                let (f_dem, a_new) = virtual_mass_force(f, m_p, m_s, g, a_prev);
+                a_prev = a_new;
+                a.push(f_dem / m_p + g);
+            }
+            a[a.len() - 20..].iter().map(|x| x.norm()).fold(0.0, f64::max)
+        };
+        let explicit = run(0.0);
+        let stabilised = run(VIRTUAL_MASS * rho * vp);
+        assert!(explicit > 1.0, "explicit loop: last kick {explicit} m/s^2, expected growth");
+        assert!(stabilised < 1e-6, "stabilised loop: last kick {stabilised} m/s^2, expected < 1e-6");
     }
 }
