@@ -17,6 +17,7 @@ fn model(b: f64) -> VoidageModel {
     VoidageModel::Kernel {
         alpha_min: 1e-6,
         bandwidth: b,
+        drag_bandwidth: None,
     }
 }
 
@@ -211,4 +212,82 @@ fn bad_bandwidth_is_refused() {
         .to_string();
     assert!(e.contains("bandwidth") && e.contains("0.012"), "{e}");
     cleanup(&case);
+}
+
+/// The drag's particle-centred voidage (`drag_bandwidth`, coupling::particle_voidage): a simple
+/// cubic lattice of spacing s, its sites at (i + 1/2) s in a box [0, n s] so that the mirror
+/// images at the bounds continue the lattice, read with b_d = 2 s and 3 s (s divides b_d: the
+/// tent sampled on the lattice sums to its integral) gives every particle, next to a wall or
+/// not, eps_p = 1 - V_p / s^3 (1e-12); b_d = 2.5 s (not a divisor) gives the lattice sum of the
+/// tent, 1 - V_p (sum_n k(n s))^3 = 1 - 1.125 V_p / s^3, as exactly; a particle outside gets 1
+/// and adds nothing; a bandwidth wider than the box is refused.
+#[test]
+fn particle_voidage_of_a_lattice_is_exact() {
+    use foamdem::coupling::particle_voidage::ParticleVoidage;
+    let (s, n, r) = (0.003, [8usize, 6, 10], 0.001);
+    let mut x = Vec::new();
+    for k in 0..n[2] {
+        for j in 0..n[1] {
+            for i in 0..n[0] {
+                x.push(Vector3::new(
+                    (i as f64 + 0.5) * s,
+                    (j as f64 + 0.5) * s,
+                    (k as f64 + 0.5) * s,
+                ));
+            }
+        }
+    }
+    // one particle outside the mesh: it must neither count nor get a voidage below 1
+    x.push(Vector3::new(0.5 * s, 0.5 * s, 0.5 * s));
+    let mut inside = vec![true; x.len()];
+    *inside.last_mut().unwrap() = false;
+    let radii = vec![r; x.len()];
+    let lo = Vector3::zeros();
+    let hi = Vector3::new(n[0] as f64 * s, n[1] as f64 * s, n[2] as f64 * s);
+    for (f, tol) in [(2.0, 1e-12), (3.0, 1e-12), (2.5, 1e-12)] {
+        let b = f * s;
+        // the tent sampled on the lattice, per axis: 1/s when s divides b
+        let axis: f64 = (-10..=10)
+            .map(|i: i32| (1.0 - (i as f64 * s).abs() / b).max(0.0) / b)
+            .sum();
+        let exact = 1.0 - sphere_volume(r) * axis.powi(3);
+        let mut pv = ParticleVoidage::new(b);
+        pv.compute(&x, &radii, &inside, &lo, &hi, 1e-6).expect("compute");
+        let m = x.len() - 1;
+        let dev = pv.eps[..m]
+            .iter()
+            .map(|e| ((e - exact) / exact).abs())
+            .fold(0.0, f64::max);
+        let ok = dev <= tol;
+        println!(
+            "figure: voidage_kernel/particle_voidage_lattice_b{f}s = {dev:.3e} (largest relative \
+             deviation of eps_p over {m} particles); reference 0 (eps = 1 - V_p/s^3 = {exact:.6}); \
+             tolerance {tol:e}; {}",
+            if ok { "pass" } else { "MISS" }
+        );
+        assert!(ok, "b_d = {f} s: eps_p deviates by {dev:e} from {exact}");
+        assert_eq!(pv.eps[m], 1.0, "the particle outside: eps_p {}", pv.eps[m]);
+    }
+    let mut pv = ParticleVoidage::new(0.05);
+    let e = pv
+        .compute(&x, &radii, &inside, &lo, &hi, 1e-6)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("drag_bandwidth") && e.contains("0.05"), "{e}");
+}
+
+/// `drag_bandwidth` parses, and a bandwidth not positive is refused with its value.
+#[test]
+fn drag_bandwidth_is_read_and_checked() {
+    let ok: VoidageModel =
+        serde_json::from_str(r#"{"model": "kernel", "bandwidth": 0.006, "drag_bandwidth": 0.004}"#)
+            .expect("parses");
+    assert!(matches!(ok, VoidageModel::Kernel { drag_bandwidth: Some(b), .. } if b == 0.004));
+    let bad = VoidageModel::Kernel {
+        alpha_min: 1e-6,
+        bandwidth: 0.006,
+        drag_bandwidth: Some(0.0),
+    };
+    let e = Voidage::new(&bad, 8).unwrap_err().to_string();
+    assert!(e.contains("drag_bandwidth") && e.contains('0'), "{e}");
 }

@@ -81,6 +81,7 @@ fn models() -> Vec<(&'static str, VoidageModel, bool)> {
             VoidageModel::Kernel {
                 alpha_min: a,
                 bandwidth: 0.0015,
+                drag_bandwidth: None,
             },
             true,
         ),

@@ -24,6 +24,7 @@ pub mod kernel_voidage;
 pub mod link;
 pub mod locate;
 pub mod mesh;
+pub mod particle_voidage;
 #[cfg(feature = "mpi")]
 pub mod prescribed;
 pub mod protocol;

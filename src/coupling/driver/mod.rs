@@ -291,6 +291,8 @@ struct Coupling<'a> {
     smoother: Option<Smoother>,
     /// The drag's fluid velocity from the cell's face fluxes (dragVelocityFromFaces), if on.
     face_alpha: Option<FaceAlphaSampler>,
+    /// The drag's particle-centred voidage (the `kernel` voidage's drag_bandwidth), if set.
+    drag_voidage: Option<crate::coupling::particle_voidage::ParticleVoidage>,
     /// The mean drag of the interval just advanced, taken before the next forces replace beta.
     mean_drag: Option<dem_api::MeanDrag>,
     /// Coarse-grained parcels' k and real radii (None: no template is coarse-grained).
@@ -407,6 +409,21 @@ impl<'a> Coupling<'a> {
                 spec.voidage.name()
             );
         }
+        // kernel's drag_bandwidth: the drag's voidage centred on the particle (no periodic axis)
+        let drag_voidage = match &spec.voidage {
+            crate::coupling::voidage::VoidageModel::Kernel {
+                drag_bandwidth: Some(bd),
+                ..
+            } => {
+                anyhow::ensure!(
+                    !sim.domain.periodic.contains(&true),
+                    "{file}: `coupling.voidage.drag_bandwidth` {bd} with a periodic domain: \
+                     expected no periodic axis (the particle-centred voidage mirrors at every bound)"
+                );
+                Some(crate::coupling::particle_voidage::ParticleVoidage::new(*bd))
+            }
+            _ => None,
+        };
         let props = dem_api::register(sim, forces.needs_slip_history(), spec.coupling_time)?;
         let resolved = if link.handshake.resolved {
             eprintln!(
@@ -463,6 +480,7 @@ impl<'a> Coupling<'a> {
             outside_reported: 0,
             smoother,
             face_alpha,
+            drag_voidage,
             mean_drag: None,
             parcels: dem_api::coarse_grain(sim)?.map(Parcels::new),
             sharing,
@@ -600,6 +618,23 @@ impl<'a> Coupling<'a> {
                 let s = self.face_alpha.as_mut().expect("checked");
                 s.compute(fc.eps, fc.u);
                 self.forces.compute(&fc, &pin, &*s, &mut self.pforces)?
+            }
+            // kernel with drag_bandwidth: the drag's voidage from the particles themselves
+            FluidVelocity::Interpolated if self.drag_voidage.is_some() => {
+                let dv = self.drag_voidage.as_mut().expect("checked");
+                let g = self.voidage.grid().expect("kernel voidage: a Cartesian grid");
+                let lo = V3::from_fn(|a, _| g.edges[a][0]);
+                let hi = V3::from_fn(|a, _| g.edges[a][g.edges[a].len() - 1]);
+                let inside: Vec<bool> = self.cells_u32.iter().map(|&c| c != OUTSIDE).collect();
+                let alpha_min = self.voidage.model().alpha_min();
+                dv.compute(p.x, p.radius, &inside, &lo, &hi, alpha_min)?;
+                let s = crate::coupling::particle_voidage::ParticleVoidageSampler::new(
+                    self.voidage.weights(),
+                    fc.eps,
+                    fc.u,
+                    &dv.eps,
+                );
+                self.forces.compute(&fc, &pin, &s, &mut self.pforces)?
             }
             // trilinear, kernel: every field at the particle by the voidage's own weights
             FluidVelocity::Interpolated if self.voidage.model().gathers_with_weights() => {

@@ -109,6 +109,10 @@ pub enum VoidageModel {
         alpha_min: f64,
         /// The tent's half-width b [m] (its full width at half maximum).
         bandwidth: f64,
+        /// The drag's voidage from the particles themselves by a tent of this half-width [m]
+        /// (`coupling::particle_voidage`); absent: the gathered alpha_p.
+        #[serde(default)]
+        drag_bandwidth: Option<f64>,
     },
 }
 
@@ -164,9 +168,22 @@ impl VoidageModel {
                 bail!("voidage model bigParticle: points_per_diameter is {n}: expected 2 to 64");
             }
         }
-        if let VoidageModel::Kernel { bandwidth: b, .. } = self {
+        if let VoidageModel::Kernel {
+            bandwidth: b,
+            drag_bandwidth,
+            ..
+        } = self
+        {
             if !(b.is_finite() && *b > 0.0) {
                 bail!("voidage model kernel: bandwidth is {b}: expected a length > 0 in metres");
+            }
+            if let Some(bd) = drag_bandwidth {
+                if !(bd.is_finite() && *bd > 0.0) {
+                    bail!(
+                        "voidage model kernel: drag_bandwidth is {bd}: expected a length > 0 in \
+                         metres (or the key absent)"
+                    );
+                }
             }
         }
         Ok(())
@@ -374,6 +391,16 @@ impl Voidage {
     /// as on any mesh (the same cells and weights; for tests and comparison).
     pub fn set_use_grid(&mut self, on: bool) {
         self.use_grid = on;
+    }
+
+    /// The Cartesian grid of the mesh of the last `compute`, if it is one.
+    pub fn grid(&self) -> Option<&CartesianGrid> {
+        self.grid.as_ref().and_then(|g| g.1.as_ref())
+    }
+
+    /// Whether any axis is periodic.
+    pub fn is_periodic(&self) -> bool {
+        self.periodic.iter().any(Option::is_some)
     }
 
     /// The configured model.
