@@ -3,7 +3,9 @@
 //! folded tent (1e-10), they sum to 1 (1e-14), a uniform lattice gives a uniform alpha up to the
 //! walls (1e-12), the particle volume in a slab made of whole cells on two meshes (cells of 4 and
 //! 6 mm) is the same on both (1e-12 relative: the averaging length is the kernel's, not the
-//! cell's), and a bandwidth wider than the mesh or not positive is refused.
+//! cell's), and a bandwidth wider than the mesh or not positive is refused. The drag's
+//! particle-centred voidage (`drag_bandwidth`): exact on lattices (1e-12), and around the cell
+//! field it is the field's value at the particle where the particles are uniform (1e-12).
 
 mod common;
 
@@ -261,7 +263,7 @@ fn particle_voidage_of_a_lattice_is_exact() {
         let ok = dev <= tol;
         println!(
             "figure: voidage_kernel/particle_voidage_lattice_b{f}s = {dev:.3e} (largest relative \
-             deviation of eps_p over {m} particles); reference 0 (eps = 1 - V_p/s^3 = {exact:.6}); \
+             deviation of eps_p over {m} particles); reference 0 (eps = 1 - V_p (sum_n k(n s))^3 = {exact:.6}, 1 - V_p/s^3 when s divides b_d); \
              tolerance {tol:e}; {}",
             if ok { "pass" } else { "MISS" }
         );
@@ -290,4 +292,56 @@ fn drag_bandwidth_is_read_and_checked() {
     };
     let e = Voidage::new(&bad, 8).unwrap_err().to_string();
     assert!(e.contains("drag_bandwidth") && e.contains('0'), "{e}");
+}
+
+/// The drag's voidage around the cell field (`around_cell_field`): on a uniform lattice, where
+/// every particle's eps_p is its neighbours' mean, the drag's voidage is the cell field's value
+/// at the particle, sum_c w_pc alpha_c, to 1e-12 (the deviation vanishes; what remains is the
+/// cell field, which conserves the particle volume).
+#[test]
+fn drag_voidage_around_the_cell_field() {
+    use foamdem::coupling::particle_voidage::ParticleVoidage;
+    let n = [4usize, 4, 6];
+    let h = 0.004;
+    let l = [0.016, 0.016, 0.024];
+    let case = block_mesh_case("kernel-dragvoidage", &box_dict(l, n), "binary");
+    let mesh = FluidMesh::read(&case).expect("mesh");
+    let loc = Locator::new(mesh.clone());
+    let m = 2;
+    let s = h / m as f64;
+    let mut x = Vec::new();
+    for i in 0..n[0] * m {
+        for j in 0..n[1] * m {
+            for k in 0..n[2] * m {
+                let f = |q: usize| (q as f64 + 0.5) * s;
+                x.push(Vector3::new(f(i), f(j), f(k)));
+            }
+        }
+    }
+    let r = vec![0.0006; x.len()];
+    let inside = vec![true; x.len()];
+    let cells = locate(&loc, &x);
+    let mut v = Voidage::new(&model(0.006), mesh.n_cells()).expect("model");
+    v.compute(&loc, &x, &r, &cells).expect("compute");
+    let (lo, hi) = (Vector3::zeros(), Vector3::new(l[0], l[1], l[2]));
+    let mut pv = ParticleVoidage::new(2.0 * s);
+    pv.compute(&x, &r, &inside, &lo, &hi, 1e-6).expect("compute");
+    pv.around_cell_field(&v.weights(), v.alpha(), &r, &inside, 1e-6);
+    let w = v.weights();
+    let worst = (0..x.len())
+        .map(|p| {
+            let (cs, ws) = w.of(p);
+            let a: f64 = cs.iter().zip(ws).map(|(&c, &wt)| wt * v.alpha()[c as usize]).sum();
+            (pv.eps[p] - a).abs()
+        })
+        .fold(0.0, f64::max);
+    let ok = worst <= 1e-12;
+    println!(
+        "figure: voidage_kernel/drag_voidage_lattice = {worst:.2e} (largest |eps_d,p - alpha_p| over {} \
+         particles); reference 0; tolerance 1e-12; {}",
+        x.len(),
+        if ok { "pass" } else { "MISS" }
+    );
+    assert!(ok, "eps_d differs from the gathered alpha by {worst:e}");
+    cleanup(&case);
 }

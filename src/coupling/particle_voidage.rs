@@ -5,8 +5,12 @@
 //!   eps_p = max(alpha_min, 1 - sum_j V_j prod_a S_a(x_p,a - x_j,a))      j over all particles, p included
 //!   S_a(t; x_j) = k(x_p - x_j) + k(x_p - (2 A_a - x_j)) + k(x_p - (2 B_a - x_j))
 //!   k(t) = max(0, 1 - |t|/b_d) / b_d                                      the tent of half-width b_d
-//!   u_p  = (sum_c w_pc alpha_c U_c) / eps_p                                the superficial velocity over eps_p
+//!   u_p  = (sum_c w_pc alpha_c U_c) / eps_d,p                              the superficial velocity over it
+//!   eps_d,p = alpha_p + eps_p - sum_c w_pc E_c                             the drag's: the cell field's value at p
+//!   E_c  = sum_p w_pc V_p eps_p / sum_p w_pc V_p                           plus p's deviation from its neighbours'
 //! ```
+//! (`around_cell_field`: eps_p sampled at the particles is biased dense by the bed's density
+//! fluctuations; the cell field alpha_c keeps the mean, eps_p - E only the deviation.)
 //!
 //! A_a, B_a are the mesh's bounds (walls, inlet, outlet): the particles' mirror images in them,
 //! as in `kernel_voidage`, so a uniform density reads uniform up to a wall. The drag law is then
@@ -159,6 +163,59 @@ impl ParticleVoidage {
             *e = (1.0 - solid).max(alpha_min);
         });
         Ok(())
+    }
+
+    /// Replaces each eps_p by the cell field's value at the particle plus the particle's
+    /// deviation from its neighbourhood's particle-weighted mean:
+    ///
+    /// ```text
+    ///   E_c     = sum_p w_pc V_p eps_p / sum_p w_pc V_p        the particle-volume-weighted mean per cell
+    ///   eps_d,p = alpha_p + eps_p - sum_c w_pc E_c,            alpha_p = sum_c w_pc alpha_c
+    /// ```
+    ///
+    /// floored at `alpha_min`, at most 1. Why: eps_p sampled at the particles reads denser than
+    /// the bed's volume mean, by V_p (2 pi)^-3 int K^ S dk, and a fluidised bed's density
+    /// fluctuations make S large: 0.067 at 0.07 m/s in issue 16's bed (mid-bed eps 0.678, the
+    /// particles' mean eps_p 0.611 at b_d = 6 mm), and Di Felice's law, fitted to a bed's mean
+    /// voidage, then over-expands the bed (+8 % at 0.07 m/s). The cell field alpha_c keeps
+    /// the mean (it conserves the particle volume); the deviation keeps what a band or a plug
+    /// narrower than the cells does to its own particles' drag.
+    pub fn around_cell_field(
+        &mut self,
+        weights: &CellWeights,
+        alpha: &[f64],
+        r: &[f64],
+        inside: &[bool],
+        alpha_min: f64,
+    ) {
+        let nc = alpha.len();
+        let (mut num, mut den) = (vec![0.0; nc], vec![0.0; nc]);
+        for i in 0..self.eps.len() {
+            if !inside[i] {
+                continue;
+            }
+            let v = sphere_volume(r[i]);
+            let (cs, ws) = weights.of(i);
+            for (&c, &w) in cs.iter().zip(ws) {
+                num[c as usize] += w * v * self.eps[i];
+                den[c as usize] += w * v;
+            }
+        }
+        let mean: Vec<f64> = (0..nc)
+            .map(|c| if den[c] > 0.0 { num[c] / den[c] } else { 1.0 })
+            .collect();
+        for i in 0..self.eps.len() {
+            if !inside[i] {
+                continue;
+            }
+            let (cs, ws) = weights.of(i);
+            let (mut a, mut e) = (0.0, 0.0);
+            for (&c, &w) in cs.iter().zip(ws) {
+                a += w * alpha[c as usize];
+                e += w * mean[c as usize];
+            }
+            self.eps[i] = (a + self.eps[i] - e).clamp(alpha_min, 1.0);
+        }
     }
 }
 

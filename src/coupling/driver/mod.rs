@@ -628,6 +628,7 @@ impl<'a> Coupling<'a> {
                 let inside: Vec<bool> = self.cells_u32.iter().map(|&c| c != OUTSIDE).collect();
                 let alpha_min = self.voidage.model().alpha_min();
                 dv.compute(p.x, p.radius, &inside, &lo, &hi, alpha_min)?;
+                dv.around_cell_field(&self.voidage.weights(), fc.eps, p.radius, &inside, alpha_min);
                 let s = crate::coupling::particle_voidage::ParticleVoidageSampler::new(
                     self.voidage.weights(),
                     fc.eps,
