@@ -3,7 +3,9 @@
 //! folded tent (1e-10), they sum to 1 (1e-14), a uniform lattice gives a uniform alpha up to the
 //! walls (1e-12), the particle volume in a slab made of whole cells on two meshes (cells of 4 and
 //! 6 mm) is the same on both (1e-12 relative: the averaging length is the kernel's, not the
-//! cell's), and a bandwidth wider than the mesh or not positive is refused.
+//! cell's), and a bandwidth wider than the mesh or not positive is refused. The drag's
+//! particle-centred voidage (`drag_bandwidth`): exact on lattices (1e-12), and around the cell
+//! field it is the field's value at the particle where the particles are uniform (1e-12).
 
 mod common;
 
@@ -17,6 +19,7 @@ fn model(b: f64) -> VoidageModel {
     VoidageModel::Kernel {
         alpha_min: 1e-6,
         bandwidth: b,
+        drag_bandwidth: None,
     }
 }
 
@@ -210,5 +213,135 @@ fn bad_bandwidth_is_refused() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("bandwidth") && e.contains("0.012"), "{e}");
+    cleanup(&case);
+}
+
+/// The drag's particle-centred voidage (`drag_bandwidth`, coupling::particle_voidage): a simple
+/// cubic lattice of spacing s, its sites at (i + 1/2) s in a box [0, n s] so that the mirror
+/// images at the bounds continue the lattice, read with b_d = 2 s and 3 s (s divides b_d: the
+/// tent sampled on the lattice sums to its integral) gives every particle, next to a wall or
+/// not, eps_p = 1 - V_p / s^3 (1e-12); b_d = 2.5 s (not a divisor) gives the lattice sum of the
+/// tent, 1 - V_p (sum_n k(n s))^3 = 1 - 1.125 V_p / s^3, as exactly; a particle outside gets 1
+/// and adds nothing; a bandwidth wider than the box is refused.
+#[test]
+fn particle_voidage_of_a_lattice_is_exact() {
+    use foamdem::coupling::particle_voidage::ParticleVoidage;
+    let (s, n, r) = (0.003, [8usize, 6, 10], 0.001);
+    let mut x = Vec::new();
+    for k in 0..n[2] {
+        for j in 0..n[1] {
+            for i in 0..n[0] {
+                x.push(Vector3::new(
+                    (i as f64 + 0.5) * s,
+                    (j as f64 + 0.5) * s,
+                    (k as f64 + 0.5) * s,
+                ));
+            }
+        }
+    }
+    // one particle outside the mesh: it must neither count nor get a voidage below 1
+    x.push(Vector3::new(0.5 * s, 0.5 * s, 0.5 * s));
+    let mut inside = vec![true; x.len()];
+    *inside.last_mut().unwrap() = false;
+    let radii = vec![r; x.len()];
+    let lo = Vector3::zeros();
+    let hi = Vector3::new(n[0] as f64 * s, n[1] as f64 * s, n[2] as f64 * s);
+    for (f, tol) in [(2.0, 1e-12), (3.0, 1e-12), (2.5, 1e-12)] {
+        let b = f * s;
+        // the tent sampled on the lattice, per axis: 1/s when s divides b
+        let axis: f64 = (-10..=10)
+            .map(|i: i32| (1.0 - (i as f64 * s).abs() / b).max(0.0) / b)
+            .sum();
+        let exact = 1.0 - sphere_volume(r) * axis.powi(3);
+        let mut pv = ParticleVoidage::new(b);
+        pv.compute(&x, &radii, &inside, &lo, &hi, 1e-6).expect("compute");
+        let m = x.len() - 1;
+        let dev = pv.eps[..m]
+            .iter()
+            .map(|e| ((e - exact) / exact).abs())
+            .fold(0.0, f64::max);
+        let ok = dev <= tol;
+        println!(
+            "figure: voidage_kernel/particle_voidage_lattice_b{f}s = {dev:.3e} (largest relative \
+             deviation of eps_p over {m} particles); reference 0 (eps = 1 - V_p (sum_n k(n s))^3 = {exact:.6}, 1 - V_p/s^3 when s divides b_d); \
+             tolerance {tol:e}; {}",
+            if ok { "pass" } else { "MISS" }
+        );
+        assert!(ok, "b_d = {f} s: eps_p deviates by {dev:e} from {exact}");
+        assert_eq!(pv.eps[m], 1.0, "the particle outside: eps_p {}", pv.eps[m]);
+    }
+    let mut pv = ParticleVoidage::new(0.05);
+    let e = pv
+        .compute(&x, &radii, &inside, &lo, &hi, 1e-6)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("drag_bandwidth") && e.contains("0.05"), "{e}");
+}
+
+/// `drag_bandwidth` parses, and a bandwidth not positive is refused with its value.
+#[test]
+fn drag_bandwidth_is_read_and_checked() {
+    let ok: VoidageModel =
+        serde_json::from_str(r#"{"model": "kernel", "bandwidth": 0.006, "drag_bandwidth": 0.004}"#)
+            .expect("parses");
+    assert!(matches!(ok, VoidageModel::Kernel { drag_bandwidth: Some(b), .. } if b == 0.004));
+    let bad = VoidageModel::Kernel {
+        alpha_min: 1e-6,
+        bandwidth: 0.006,
+        drag_bandwidth: Some(0.0),
+    };
+    let e = Voidage::new(&bad, 8).unwrap_err().to_string();
+    assert!(e.contains("drag_bandwidth") && e.contains('0'), "{e}");
+}
+
+/// The drag's voidage around the cell field (`around_cell_field`): on a uniform lattice, where
+/// every particle's eps_p is its neighbours' mean, the drag's voidage is the cell field's value
+/// at the particle, sum_c w_pc alpha_c, to 1e-12 (the deviation vanishes; what remains is the
+/// cell field, which conserves the particle volume).
+#[test]
+fn drag_voidage_around_the_cell_field() {
+    use foamdem::coupling::particle_voidage::ParticleVoidage;
+    let n = [4usize, 4, 6];
+    let h = 0.004;
+    let l = [0.016, 0.016, 0.024];
+    let case = block_mesh_case("kernel-dragvoidage", &box_dict(l, n), "binary");
+    let mesh = FluidMesh::read(&case).expect("mesh");
+    let loc = Locator::new(mesh.clone());
+    let m = 2;
+    let s = h / m as f64;
+    let mut x = Vec::new();
+    for i in 0..n[0] * m {
+        for j in 0..n[1] * m {
+            for k in 0..n[2] * m {
+                let f = |q: usize| (q as f64 + 0.5) * s;
+                x.push(Vector3::new(f(i), f(j), f(k)));
+            }
+        }
+    }
+    let r = vec![0.0006; x.len()];
+    let inside = vec![true; x.len()];
+    let cells = locate(&loc, &x);
+    let mut v = Voidage::new(&model(0.006), mesh.n_cells()).expect("model");
+    v.compute(&loc, &x, &r, &cells).expect("compute");
+    let (lo, hi) = (Vector3::zeros(), Vector3::new(l[0], l[1], l[2]));
+    let mut pv = ParticleVoidage::new(2.0 * s);
+    pv.compute(&x, &r, &inside, &lo, &hi, 1e-6).expect("compute");
+    pv.around_cell_field(&v.weights(), v.alpha(), &r, &inside, 1e-6);
+    let w = v.weights();
+    let worst = (0..x.len())
+        .map(|p| {
+            let (cs, ws) = w.of(p);
+            let a: f64 = cs.iter().zip(ws).map(|(&c, &wt)| wt * v.alpha()[c as usize]).sum();
+            (pv.eps[p] - a).abs()
+        })
+        .fold(0.0, f64::max);
+    let ok = worst <= 1e-12;
+    println!(
+        "figure: voidage_kernel/drag_voidage_lattice = {worst:.2e} (largest |eps_d,p - alpha_p| over {} \
+         particles); reference 0; tolerance 1e-12; {}",
+        x.len(),
+        if ok { "pass" } else { "MISS" }
+    );
+    assert!(ok, "eps_d differs from the gathered alpha by {worst:e}");
     cleanup(&case);
 }
