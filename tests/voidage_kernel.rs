@@ -254,7 +254,8 @@ fn particle_voidage_of_a_lattice_is_exact() {
             .sum();
         let exact = 1.0 - sphere_volume(r) * axis.powi(3);
         let mut pv = ParticleVoidage::new(b);
-        pv.compute(&x, &radii, &inside, &lo, &hi, 1e-6).expect("compute");
+        pv.compute(&x, &radii, &inside, &lo, &hi, 1e-6)
+            .expect("compute");
         let m = x.len() - 1;
         let dev = pv.eps[..m]
             .iter()
@@ -325,13 +326,18 @@ fn drag_voidage_around_the_cell_field() {
     v.compute(&loc, &x, &r, &cells).expect("compute");
     let (lo, hi) = (Vector3::zeros(), Vector3::new(l[0], l[1], l[2]));
     let mut pv = ParticleVoidage::new(2.0 * s);
-    pv.compute(&x, &r, &inside, &lo, &hi, 1e-6).expect("compute");
+    pv.compute(&x, &r, &inside, &lo, &hi, 1e-6)
+        .expect("compute");
     pv.around_cell_field(&v.weights(), v.alpha(), &r, &inside, 1e-6);
     let w = v.weights();
     let worst = (0..x.len())
         .map(|p| {
             let (cs, ws) = w.of(p);
-            let a: f64 = cs.iter().zip(ws).map(|(&c, &wt)| wt * v.alpha()[c as usize]).sum();
+            let a: f64 = cs
+                .iter()
+                .zip(ws)
+                .map(|(&c, &wt)| wt * v.alpha()[c as usize])
+                .sum();
             (pv.eps[p] - a).abs()
         })
         .fold(0.0, f64::max);

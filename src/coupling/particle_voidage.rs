@@ -113,10 +113,13 @@ impl ParticleVoidage {
             }
         }
         // bins of side >= b, so every particle within b along each axis is in the 27 around
-        let nb: [usize; 3] = std::array::from_fn(|a| (((hi[a] - lo[a]) / b).floor() as usize).max(1));
+        let nb: [usize; 3] =
+            std::array::from_fn(|a| (((hi[a] - lo[a]) / b).floor() as usize).max(1));
         let side: [f64; 3] = std::array::from_fn(|a| (hi[a] - lo[a]) / nb[a] as f64);
         let bin_of = |p: &Vector3<f64>| -> [usize; 3] {
-            std::array::from_fn(|a| (((p[a] - lo[a]) / side[a]).floor().max(0.0) as usize).min(nb[a] - 1))
+            std::array::from_fn(|a| {
+                (((p[a] - lo[a]) / side[a]).floor().max(0.0) as usize).min(nb[a] - 1)
+            })
         };
         let total = nb[0] * nb[1] * nb[2];
         self.bins.resize_with(total, Vec::new);

@@ -636,13 +636,22 @@ impl<'a> Coupling<'a> {
             // kernel with drag_bandwidth: the drag's voidage from the particles themselves
             FluidVelocity::Interpolated if self.drag_voidage.is_some() => {
                 let dv = self.drag_voidage.as_mut().expect("checked");
-                let g = self.voidage.grid().expect("kernel voidage: a Cartesian grid");
+                let g = self
+                    .voidage
+                    .grid()
+                    .expect("kernel voidage: a Cartesian grid");
                 let lo = V3::from_fn(|a, _| g.edges[a][0]);
                 let hi = V3::from_fn(|a, _| g.edges[a][g.edges[a].len() - 1]);
                 let inside: Vec<bool> = self.cells_u32.iter().map(|&c| c != OUTSIDE).collect();
                 let alpha_min = self.voidage.model().alpha_min();
                 dv.compute(p.x, p.radius, &inside, &lo, &hi, alpha_min)?;
-                dv.around_cell_field(&self.voidage.weights(), fc.eps, p.radius, &inside, alpha_min);
+                dv.around_cell_field(
+                    &self.voidage.weights(),
+                    fc.eps,
+                    p.radius,
+                    &inside,
+                    alpha_min,
+                );
                 let s = crate::coupling::particle_voidage::ParticleVoidageSampler::new(
                     self.voidage.weights(),
                     fc.eps,

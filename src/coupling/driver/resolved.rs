@@ -303,13 +303,19 @@ mod tests {
         // terminal: the fluid force balances the weight, no acceleration
         let f = -m_p * g;
         let (f_dem, a) = virtual_mass_force(f, m_p, m_s, g, V3::zeros());
-        assert!((f_dem - f).norm() <= 1e-15 * f.norm(), "F_DEM {f_dem:?}, F {f:?}");
+        assert!(
+            (f_dem - f).norm() <= 1e-15 * f.norm(),
+            "F_DEM {f_dem:?}, F {f:?}"
+        );
         assert!(a.norm() <= 1e-15, "a {a:?}");
         // a steady acceleration a0 (the force m_p (a0 + ... ) that gives it): F_DEM = F
         let a0 = V3::new(0.0, 0.0, -2.0);
         let f = m_p * (a0 - g);
         let (f_dem, a) = virtual_mass_force(f, m_p, m_s, g, a0);
-        assert!((f_dem - f).norm() <= 1e-14 * f.norm(), "F_DEM {f_dem:?}, F {f:?}");
+        assert!(
+            (f_dem - f).norm() <= 1e-14 * f.norm(),
+            "F_DEM {f_dem:?}, F {f:?}"
+        );
         assert!((a - a0).norm() <= 1e-14, "a {a:?}, expected {a0:?}");
         let (f_dem, _) = virtual_mass_force(f, f64::INFINITY, m_s, g, a0);
         assert_eq!(f_dem, f);
@@ -336,11 +342,20 @@ mod tests {
                 a_prev = a_new;
                 a.push(f_dem / m_p + g);
             }
-            a[a.len() - 20..].iter().map(|x| x.norm()).fold(0.0, f64::max)
+            a[a.len() - 20..]
+                .iter()
+                .map(|x| x.norm())
+                .fold(0.0, f64::max)
         };
         let explicit = run(0.0);
         let stabilised = run(VIRTUAL_MASS * rho * vp);
-        assert!(explicit > 1.0, "explicit loop: last kick {explicit} m/s^2, expected growth");
-        assert!(stabilised < 1e-6, "stabilised loop: last kick {stabilised} m/s^2, expected < 1e-6");
+        assert!(
+            explicit > 1.0,
+            "explicit loop: last kick {explicit} m/s^2, expected growth"
+        );
+        assert!(
+            stabilised < 1e-6,
+            "stabilised loop: last kick {stabilised} m/s^2, expected < 1e-6"
+        );
     }
 }
