@@ -47,6 +47,28 @@ fn run(cmd: &mut Command) -> String {
     text
 }
 
+/// A study's CSV: its text, the header's column names and the rows (the label, quoted because
+/// it holds commas, left empty as column 0; the other fields plain).
+fn study_csv(path: &Path) -> (String, Vec<String>, Vec<Vec<String>>) {
+    let csv = std::fs::read_to_string(path).unwrap();
+    let mut lines = csv.lines();
+    let head = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| {
+            let rest = l.rsplit_once('"').map(|(_, r)| r).unwrap_or(l);
+            std::iter::once(String::new())
+                .chain(rest.trim_start_matches(',').split(',').map(str::to_string))
+                .collect()
+        })
+        .collect();
+    (csv, head, rows)
+}
+
 #[test]
 fn restitution_case_prints_its_figure_line() {
     let dir = scratch("restitution-case");
@@ -78,19 +100,8 @@ fn study_records_error_cost_and_checks_verdict() {
         .arg(root().join("scripts/study"))
         .args(["restitution", "--quick", "--out"])
         .arg(&out_dir));
-    let csv = std::fs::read_to_string(out_dir.join("restitution.csv")).unwrap();
-    let mut lines = csv.lines();
-    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
-    let rows: Vec<Vec<String>> = lines
-        .map(|l| {
-            // the label is quoted (it holds commas); the other fields are plain
-            let rest = l.rsplit_once('"').map(|(_, r)| r).unwrap_or(l);
-            std::iter::once(String::new())
-                .chain(rest.trim_start_matches(',').split(',').map(str::to_string))
-                .collect()
-        })
-        .collect();
+    let (csv, head, rows) = study_csv(&out_dir.join("restitution.csv"));
+    let col = |name: &str| head.iter().position(|h| h == name).unwrap();
     // quick grid: dt/T_R in {0.02, 0.2, 0.7} x softening in {1, 1000}
     assert_eq!(rows.len(), 6, "{csv}");
     for r in &rows {
@@ -134,18 +145,8 @@ fn study_star_grid_records_checks_topics() {
         .arg(root().join("scripts/study"))
         .args(["restitution", "--quick", "--star", "--out"])
         .arg(&out_dir));
-    let csv = std::fs::read_to_string(out_dir.join("restitution.csv")).unwrap();
-    let mut lines = csv.lines();
-    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
-    let rows: Vec<Vec<String>> = lines
-        .map(|l| {
-            let rest = l.rsplit_once('"').map(|(_, r)| r).unwrap_or(l);
-            std::iter::once(String::new())
-                .chain(rest.trim_start_matches(',').split(',').map(str::to_string))
-                .collect()
-        })
-        .collect();
+    let (csv, head, rows) = study_csv(&out_dir.join("restitution.csv"));
+    let col = |name: &str| head.iter().position(|h| h == name).unwrap();
     // default (0.02 T_R, 1x), then dt 0.2 and 0.7 T_R at 1x, then 1000x at 0.02 T_R
     assert_eq!(rows.len(), 4, "{csv}");
     for r in &rows {

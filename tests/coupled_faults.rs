@@ -440,18 +440,18 @@ fn sigint_to_openfoam_stops_both_sides_at_one_time() {
     println!("figure: coupled_faults/sigint_openfoam_seconds = {s:.2} s; reference 5 s (issue 11: the job ends within 5 s of the fault); tolerance 0; pass");
 }
 
-/// The settling case with 1000 spheres at dt 2.5e-9 s: 40,000 DEM steps per exchange, about
-/// 1.6 s of wall time per interval on a core of this machine (1.02 s was measured at 25,000
-/// steps: too close to the grace), longer than mpirun's default 1 s grace between the SIGTERM
-/// it forwards and its SIGKILL.
+/// The settling case with 1000 spheres at dt 1.25e-9 s: 80,000 DEM steps per exchange, about
+/// 2 s of wall time per interval on a quiet core of this machine (0.97 s was measured at 40,000
+/// steps once the DEM got faster: too close to the grace), longer than mpirun's default 1 s
+/// grace between the SIGTERM it forwards and its SIGKILL.
 fn slow_case(tag: &str) -> Case {
-    // (0.5 s: 2e8 steps, under the 1e9-step limit of `dt`)
+    // (0.5 s: 4e8 steps, under the 1e9-step limit of `dt`)
     let case = small_case(tag, 0.5, 0.25, 1);
     many_spheres(&case);
     let json = case.join("DEM/dem.json");
     let text = std::fs::read_to_string(&json).unwrap();
     assert!(text.contains("\"dt\": 1e-5,"), "{text}");
-    std::fs::write(&json, text.replace("\"dt\": 1e-5,", "\"dt\": 2.5e-9,")).unwrap();
+    std::fs::write(&json, text.replace("\"dt\": 1e-5,", "\"dt\": 1.25e-9,")).unwrap();
     case
 }
 

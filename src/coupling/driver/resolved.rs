@@ -36,7 +36,9 @@ use crate::coupling::resolved::MeshGeometry;
 /// With m_s = C_V rho V_p added on both sides of the sphere's equation of its non-contact
 /// motion (the fluid force F, the weight m_p g),
 ///
-///     (m_p + m_s) a_k = F_k + m_p g + m_s a_(k-1),     F_DEM = m_p (a_k - g),
+/// ```text
+/// (m_p + m_s) a_k = F_k + m_p g + m_s a_(k-1),     F_DEM = m_p (a_k - g),
+/// ```
 ///
 /// a_(k-1) the non-contact acceleration of the interval before, the kick's feedback is divided
 /// by m_p + m_s: stable for m_a up to about 2 m_s (the three-level recursion of the lagged
