@@ -1,6 +1,6 @@
 //! One DEM run: its state (particles, walls, neighbour and wall-contact lists, models) and how
 //! it is built from DEM-side parts (`Setup`). The time step itself, stage by stage, is in
-//! `step.rs`; the force evaluation in `forces.rs`; the Verlet kicks in `integration.rs`.
+//! `step.rs`; the force evaluation in `forces/`; the Verlet kicks in `integration.rs`.
 //!
 //! May import: the rest of `dem`; never `coupling` or the case schema (`case`).
 

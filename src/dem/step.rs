@@ -9,7 +9,7 @@
 //! 5. integration: the closing half kick of this step and the opening half kick and drift of
 //!    the next (velocity Verlet, `integration.rs`).
 //!
-//! Stages 4 and 5 run fused in one pass of the thread team (`forces.rs`, `team.rs`): the
+//! Stages 4 and 5 run fused in one pass of the thread team (`forces/`, `team.rs`): the
 //! particles are visited once per step. The stage timers carry the stage names.
 
 use crate::dem::contact::{ContactLaw, RollingLaw};
